@@ -1,0 +1,23 @@
+"""Scenario sections for measurement and output."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from .base import Section
+
+
+class MetricsConfig(Section):
+    rate_hz: float = Field(10.0, gt=0, description="Swarm-metric sampling rate, Hz.")
+    bands: str = Field(
+        "builtin",
+        description="Convergence bands: 'builtin' (shipped defaults) or a path to a bands JSON from 'syncsbc calibrate'.",
+    )
+    hold_s: float | None = Field(
+        None, gt=0, description="Override the bands' hold time: metrics must stay in band this long, seconds."
+    )
+
+
+class OutputConfig(Section):
+    robots_rate_hz: float = Field(10.0, gt=0, description="Rate of rows in robots.csv, Hz.")
+    tof_stream: bool = Field(True, description="Write every ToF sample of every robot to tof.npz.")

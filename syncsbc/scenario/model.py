@@ -1,0 +1,37 @@
+"""The Scenario: every section of a scenario file, validated."""
+
+from __future__ import annotations
+
+from pydantic import Field, model_validator
+
+from .base import Section
+from .behavior import BehaviorConfig, ControlConfig
+from .measure import MetricsConfig, OutputConfig
+from .world import ArenaConfig, PhysicsConfig, RobotsConfig, SensorConfig, check_placement
+
+
+class Scenario(Section):
+    """A complete, validated experiment description. Every field has a default."""
+
+    name: str = Field("scenario", description="Short name used in run directory names and reports.")
+    description: str = Field("", description="Free text.")
+    seed: int = Field(0, ge=0, description="Root seed; every random stream derives from it.")
+    duration_s: float = Field(120.0, gt=0, description="Simulated duration, seconds.")
+    arena: ArenaConfig = Field(default_factory=ArenaConfig)
+    robots: RobotsConfig = Field(default_factory=RobotsConfig)
+    physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
+    sensor: SensorConfig = Field(default_factory=SensorConfig)
+    control: ControlConfig = Field(default_factory=ControlConfig)
+    behavior: BehaviorConfig = Field(default_factory=BehaviorConfig)
+    metrics: MetricsConfig = Field(default_factory=MetricsConfig)
+    output: OutputConfig = Field(default_factory=OutputConfig)
+
+    @model_validator(mode="after")
+    def _cross_checks(self) -> "Scenario":
+        n = self.robots.count
+        for i, ov in enumerate(self.behavior.overrides):
+            bad = [r for r in ov.robots if not 0 <= r < n]
+            if bad:
+                raise ValueError(f"behavior.overrides.{i}.robots: robot(s) {bad} do not exist (count is {n})")
+        check_placement(self.arena, self.robots)
+        return self
