@@ -1,0 +1,37 @@
+"""syncsbc: decentralized swarm behavior classification and synchronized consensus, simulated.
+
+Python API::
+
+    import syncsbc
+    scenario = syncsbc.load_scenario("scenarios/examples/aggregation-a1.yaml", overrides=["duration_s=30"])
+    result = syncsbc.simulate(scenario)
+    result.write("runs/a1")
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .scenario import Scenario, load_scenario
+
+__version__ = "0.1.0"
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .sim.kernel import Simulation, simulate
+    from .sim.result import RunResult
+
+
+def __getattr__(name: str):
+    # The kernel pulls in pymunk and simpy; import it only when asked for.
+    if name in {"simulate", "Simulation"}:
+        from .sim import kernel
+
+        return getattr(kernel, name)
+    if name == "RunResult":
+        from .sim.result import RunResult
+
+        return RunResult
+    raise AttributeError(f"module 'syncsbc' has no attribute {name!r}")
+
+
+__all__ = ["Scenario", "load_scenario", "simulate", "Simulation", "RunResult", "__version__"]

@@ -1,0 +1,80 @@
+"""``syncsbc run FILE``: simulate one scenario and write its run directory."""
+
+from __future__ import annotations
+
+import json
+from datetime import datetime
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+
+def default_run_dir(name: str, seed: int) -> Path:
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    return Path("runs") / f"{name}-s{seed}-{stamp}"
+
+
+def summary_table(summary: dict, out: Path) -> Table:
+    table = Table(title=f"run {summary.get('name', '')}", show_header=False)
+    table.add_column("field", style="bold")
+    table.add_column("value")
+    rows = [
+        ("robots", summary["robots"]),
+        ("seed", summary["seed"]),
+        ("behavior", f"{summary.get('behavior')} ({summary.get('controller')})"),
+        ("duration", f"{summary['duration_s']:g} s"),
+        ("wall time", f"{summary['wall_time_s']:.2f} s"),
+        ("real-time factor", f"{summary['real_time_factor']:.1f}x"),
+        ("t_GT", "not converged" if summary.get("t_gt_s") is None else f"{summary['t_gt_s']:.2f} s"),
+    ]
+    for key, label in (("messages", "messages sent"), ("sync", "sync delay")):
+        block = summary.get(key)
+        if isinstance(block, dict):
+            if key == "messages" and "sent" in block:
+                rows.append((label, block["sent"]))
+            if key == "sync" and block.get("delta_s") is not None:
+                rows.append((label, f"{block['delta_s']:.3f} s"))
+    rows.append(("run directory", str(out)))
+    for k, v in rows:
+        table.add_row(k, str(v))
+    return table
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("run")
+    def run(
+        file: Path = typer.Argument(None, help="Scenario file (default: the built-in defaults, 8 robots on A1)."),
+        out: Path = typer.Option(None, "--out", "-o", help="Run directory (default: runs/NAME-sSEED-TIME)."),
+        seed: int = typer.Option(None, "--seed", help="Root seed (overrides the scenario's)."),
+        set_: list[str] = typer.Option([], "--set", help="Override key.path=value (repeatable)."),
+        as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout instead of a table."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+    ) -> None:
+        """Simulate a scenario and write scenario.yaml, summary.json, metrics.csv, robots.csv, tof.npz."""
+        from ..scenario import load_scenario
+        from ..sim.kernel import simulate
+
+        scenario = load_scenario(file, overrides=set_, seed=seed)
+        out_dir = out if out is not None else default_run_dir(scenario.name, scenario.seed)
+        console = Console(stderr=True)
+        if quiet or as_json:
+            result = simulate(scenario)
+        else:
+            with Progress(
+                TextColumn("[bold]simulating[/]"), BarColumn(), TextColumn("{task.fields[t]}"),
+                TimeRemainingColumn(), console=console, transient=True,
+            ) as bar:
+                task = bar.add_task("sim", total=scenario.duration_s, t="")
+
+                def progress(now: float, total: float) -> None:
+                    bar.update(task, completed=now, t=f"{now:.0f}/{total:g} s")
+
+                result = simulate(scenario, progress=progress)
+        result.write(out_dir)
+        if as_json:
+            typer.echo(json.dumps(result.summary, indent=2))
+        else:
+            Console().print(summary_table(result.summary, out_dir))

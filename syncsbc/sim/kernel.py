@@ -1,0 +1,189 @@
+"""The simulation kernel: the only place that knows about time and wiring.
+
+``Simulation`` owns a SimPy ``Environment`` and one process, the physics tick, which every
+``physics.dt_s`` seconds (1) samples swarm metrics and robot rows due at this tick, (2) computes in
+one vectorized call every sensor read that falls due before the next tick (the world only changes
+at ticks, so each read keeps its own timestamp and sees the current state), (3) runs each robot's
+control update due in that interval on the latest reading it had at that moment, and (4) applies
+the commands decided in the previous interval and steps the world. Commands therefore take effect
+at the first tick after the control update (a causal delay below one tick). Other components
+(the radio medium, on-board protocol stacks) schedule their own events on the same heap.
+
+Random streams: ``placement``, ``actuation/i``, ``sensor_noise/i``, ``sensor_phase``,
+``control_phase`` from one root seed (see :mod:`syncsbc.sim.rng`).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+import simpy
+
+from ..measure.bands import load_bands
+from ..measure.convergence import ConvergenceDetector
+from ..measure.metrics import METRIC_NAMES, swarm_metrics
+from ..scenario import Scenario
+from .placement import initial_poses
+from .recorder import Recorder
+from .result import RunResult
+from .rng import RandomStreams
+from .schedule import BehaviorSchedule
+from .sensors import TofSensor
+from .world import World
+
+ProgressFn = Callable[[float, float], None]
+
+
+class Simulation:
+    """One run of a scenario. Build it, then call :meth:`run` once."""
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = sc = scenario
+        self.n = n = sc.robots.count
+        self.streams = RandomStreams(sc.seed)
+        self.env = simpy.Environment()
+        poses = initial_poses(sc.arena, sc.robots, self.streams.generator("placement"))
+        self.world = World(
+            sc.arena, sc.robots, sc.physics, poses, [self.streams.generator("actuation", i) for i in range(n)]
+        )
+        self.sensor = TofSensor(sc.sensor, self.world, [self.streams.generator("sensor_noise", i) for i in range(n)])
+        self.schedule = BehaviorSchedule(sc.behavior, n)
+        self.detect_below_m = sc.behavior.detection.effective_m
+
+        self.read_period_s = 1.0 / sc.sensor.rate_hz
+        self.control_period_s = 1.0 / sc.control.rate_hz
+        self.next_read_s = self.streams.generator("sensor_phase").uniform(0.0, self.read_period_s, n)
+        self.next_control_s = self.streams.generator("control_phase").uniform(0.0, self.control_period_s, n)
+        self.tof_m = np.full(n, sc.sensor.range_m)
+        self.tof_time_s = np.full(n, -np.inf)
+        self.detected = np.zeros(n, dtype=bool)
+        self.cmd_v = np.zeros(n)
+        self.cmd_w = np.zeros(n)
+
+        self.bands = load_bands(sc.metrics.bands)
+        self.recorder = Recorder(sc, n)
+        self._detector = self._new_detector(0)
+        self._segment_step = 0
+        #: Called as fn(robots, times_s, tof_m) for every batch of sensor reads (on-board pipelines hook here).
+        self.tof_listeners: list[Callable[[np.ndarray, np.ndarray, np.ndarray], None]] = []
+
+    # ------------------------------------------------------------------ ground truth
+
+    def _new_detector(self, step: int) -> ConvergenceDetector | None:
+        behavior = self.schedule.behavior_of_step(step)
+        if behavior is None or behavior not in self.bands.behaviors:
+            return None
+        return ConvergenceDetector(self.bands, behavior, hold_s=self.scenario.metrics.hold_s)
+
+    def _track_segments(self, now: float) -> None:
+        """Start a new ground-truth segment when the first robot enters a later schedule step."""
+        lead = int(self.schedule.step_of.max())
+        if lead > self._segment_step:
+            self.recorder.end_segment(now, self._detector)
+            self._segment_step = lead
+            self._detector = self._new_detector(lead)
+            self.recorder.start_segment(now, lead, self.schedule)
+
+    @property
+    def converged(self) -> bool:
+        """Whether the current segment's ground-truth convergence has been established (known online)."""
+        return self._detector is not None and self._detector.t_gt_s is not None
+
+    # ------------------------------------------------------------------ the tick
+
+    def _sense(self, t0: float, t1: float) -> None:
+        due = self.next_read_s < t1
+        while due.any():
+            robots = np.flatnonzero(due)
+            times = self.next_read_s[robots].copy()
+            d = self.sensor.read(robots)
+            self.recorder.tof(robots, times, d)
+            for listener in self.tof_listeners:
+                listener(robots, times, d)
+            # A control update earlier in this interval than a read must not see that read: keep the
+            # previous reading for those robots until after their control update.
+            self._apply_controls(t1, before=times, robots=robots)
+            self.tof_m[robots] = d
+            self.tof_time_s[robots] = times
+            self.detected[robots] = d < self.detect_below_m
+            self.next_read_s[robots] += self.read_period_s
+            due = self.next_read_s < t1
+
+    def _apply_controls(self, t1: float, before: np.ndarray | None = None, robots: np.ndarray | None = None) -> None:
+        """Run control updates due before ``t1`` (or, per robot, before that robot's pending read time)."""
+        if robots is None:
+            robots = np.arange(self.n)
+            limit = np.full(self.n, t1)
+        else:
+            limit = before
+        due_mask = self.next_control_s[robots] < limit
+        while due_mask.any():
+            r = robots[due_mask]
+            tc = self.next_control_s[r]
+            v, w = self.schedule.commands(float(tc.min()), self.detected[r], r)
+            self.cmd_v[r] = v
+            self.cmd_w[r] = w
+            self.next_control_s[r] += self.control_period_s
+            due_mask = self.next_control_s[robots] < limit
+
+    def _physics(self, until_s: float, progress: ProgressFn | None):
+        dt = self.scenario.physics.dt_s
+        k = 0
+        last_progress = -1.0
+        while True:
+            now = k * dt
+            self.env_now = now
+            switched = self.schedule.advance(now)
+            if switched:
+                self._track_segments(now)
+            self._sample(now)
+            if now >= until_s - 1e-9:
+                return
+            self.world.set_commands(self.cmd_v, self.cmd_w)
+            t1 = (k + 1) * dt
+            self._sense(now, t1)
+            self._apply_controls(t1)
+            self.world.step()
+            k += 1
+            if progress is not None and now - last_progress >= 1.0:
+                progress(now, until_s)
+                last_progress = now
+            yield self.env.timeout(t1 - self.env.now)
+
+    def _sample(self, now: float) -> None:
+        rec = self.recorder
+        if rec.metrics_due(now):
+            values = swarm_metrics(self.world.positions(), self.world.velocities(), self.world.width_m, self.world.height_m)
+            if self._detector is not None:
+                self._detector.update(now, values)
+            rec.metrics(now, values, self.converged)
+        if rec.robots_due(now):
+            v, w = self.world.commanded()
+            rec.robots(now, self.world.positions(), self.world.headings(), v, w, self.tof_m, self.detected)
+
+    # ------------------------------------------------------------------ run
+
+    def run(self, progress: ProgressFn | None = None) -> RunResult:
+        """Simulate ``duration_s`` seconds and return the result (nothing is written to disk)."""
+        sc = self.scenario
+        self.recorder.start_segment(0.0, 0, self.schedule)
+        started = time.perf_counter()
+        self.env.process(self._physics(sc.duration_s, progress))
+        self.env.run()
+        wall = time.perf_counter() - started
+        self.recorder.end_segment(sc.duration_s, self._detector)
+        if progress is not None:
+            progress(sc.duration_s, sc.duration_s)
+        return self.recorder.result(
+            wall_time_s=wall, world=self.world, bands=self.bands, switches=self.schedule.switches
+        )
+
+
+def simulate(scenario: Scenario, progress: ProgressFn | None = None) -> RunResult:
+    """Run ``scenario`` and return its :class:`RunResult` (write it with ``result.write(dir)``)."""
+    return Simulation(scenario).run(progress)
+
+
+__all__ = ["Simulation", "simulate", "METRIC_NAMES"]

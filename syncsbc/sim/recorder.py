@@ -1,0 +1,105 @@
+"""Collects what a run produces while it runs: metric samples, robot rows, ToF streams, segments."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..measure.metrics import METRIC_NAMES
+from ..scenario import Scenario
+from .result import RunResult, Segment
+
+
+class Recorder:
+    """Append-only buffers, sampled at the tick boundaries the kernel passes in."""
+
+    def __init__(self, scenario: Scenario, n: int):
+        self.scenario = scenario
+        self.n = n
+        self._metrics_period = 1.0 / scenario.metrics.rate_hz
+        self._robots_period = 1.0 / scenario.output.robots_rate_hz
+        self._next_metrics = 0.0
+        self._next_robots = 0.0
+        self._metric_rows: list[list[float]] = []
+        self._robot_blocks: list[np.ndarray] = []
+        cap = int(math.ceil(scenario.duration_s * scenario.sensor.rate_hz)) + 2
+        self._tof_t = np.full((n, cap), np.nan)
+        self._tof_d = np.full((n, cap), np.nan)
+        self._tof_len = np.zeros(n, dtype=int)
+        self.segments: list[Segment] = []
+
+    # ------------------------------------------------------------------ due checks (tick granularity)
+
+    def metrics_due(self, now: float) -> bool:
+        if now + 1e-9 >= self._next_metrics:
+            self._next_metrics += self._metrics_period * max(1, math.floor((now - self._next_metrics) / self._metrics_period + 1e-9) + 1)
+            return True
+        return False
+
+    def robots_due(self, now: float) -> bool:
+        if now + 1e-9 >= self._next_robots:
+            self._next_robots += self._robots_period * max(1, math.floor((now - self._next_robots) / self._robots_period + 1e-9) + 1)
+            return True
+        return False
+
+    # ------------------------------------------------------------------ records
+
+    def metrics(self, now: float, values: dict[str, float], converged: bool) -> None:
+        self._metric_rows.append([now, *(values[k] for k in METRIC_NAMES), float(converged)])
+
+    def robots(self, now, pos, theta, v, w, tof, detected) -> None:
+        block = np.empty((self.n, 9))
+        block[:, 0] = now
+        block[:, 1] = np.arange(self.n)
+        block[:, 2:4] = pos
+        block[:, 4] = theta
+        block[:, 5] = v
+        block[:, 6] = w
+        block[:, 7] = tof
+        block[:, 8] = detected
+        self._robot_blocks.append(block)
+
+    def tof(self, robots: np.ndarray, times: np.ndarray, d: np.ndarray) -> None:
+        idx = self._tof_len[robots]
+        over = idx >= self._tof_t.shape[1]
+        if over.any():  # rate rounding: grow once
+            self._tof_t = np.pad(self._tof_t, ((0, 0), (0, 16)), constant_values=np.nan)
+            self._tof_d = np.pad(self._tof_d, ((0, 0), (0, 16)), constant_values=np.nan)
+        self._tof_t[robots, idx] = times
+        self._tof_d[robots, idx] = d
+        self._tof_len[robots] += 1
+
+    def start_segment(self, now: float, step: int, schedule) -> None:
+        ctrl = schedule.steps[step]
+        self.segments.append(Segment(behavior=ctrl.behavior, controller=ctrl.name, step=step, start_s=now))
+
+    def end_segment(self, now: float, detector) -> None:
+        seg = self.segments[-1]
+        seg.end_s = now
+        seg.t_gt_s = None if detector is None else detector.t_gt_s
+
+    # ------------------------------------------------------------------ result
+
+    def result(self, *, wall_time_s: float, world, bands, switches) -> RunResult:
+        sc = self.scenario
+        metrics = np.array(self._metric_rows, dtype=float).reshape(-1, 2 + len(METRIC_NAMES))
+        robots = np.concatenate(self._robot_blocks) if self._robot_blocks else np.empty((0, 9))
+        tof = [(self._tof_t[i, : self._tof_len[i]].copy(), self._tof_d[i, : self._tof_len[i]].copy()) for i in range(self.n)]
+        first = self.segments[0]
+        summary = {
+            "name": sc.name,
+            "seed": sc.seed,
+            "robots": self.n,
+            "duration_s": sc.duration_s,
+            "wall_time_s": round(wall_time_s, 6),
+            "real_time_factor": round(sc.duration_s / wall_time_s, 3) if wall_time_s > 0 else None,
+            "behavior": first.behavior,
+            "controller": first.controller,
+            "t_gt_s": first.t_gt_s,
+            "arena_w_m": world.width_m,
+            "arena_h_m": world.height_m,
+            "segments": [s.as_dict() for s in self.segments],
+            "switches": [{"time_s": s.time_s, "robot": s.robot, "step": s.step} for s in switches if s.time_s > 0 or s.step > 0],
+        }
+        return RunResult(scenario=sc, summary=summary, metrics=metrics, robots=robots, tof=tof, segments=list(self.segments))

@@ -1,0 +1,83 @@
+"""The result of one run, in memory, and how it is written as a run directory (docs/results.md)."""
+
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..measure.metrics import METRIC_NAMES
+from ..scenario import Scenario, dump_scenario
+
+METRICS_COLUMNS = ("time_s", *METRIC_NAMES, "converged")
+ROBOTS_COLUMNS = ("time_s", "robot", "x_m", "y_m", "theta_rad", "v_mps", "omega_radps", "tof_m", "detected")
+
+
+@dataclass
+class Segment:
+    """A stretch of the behavior schedule: from the first robot entering ``step`` to the next step."""
+
+    behavior: str | None
+    controller: str
+    step: int
+    start_s: float
+    end_s: float | None = None
+    t_gt_s: float | None = None
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class RunResult:
+    """Everything a run produced. Arrays: ``metrics`` rows follow METRICS_COLUMNS, ``robots`` rows ROBOTS_COLUMNS;
+    ``tof[i]`` is robot i's (time_s, tof_m) stream."""
+
+    scenario: Scenario
+    summary: dict
+    metrics: np.ndarray
+    robots: np.ndarray
+    tof: list[tuple[np.ndarray, np.ndarray]]
+    segments: list[Segment]
+    extra_files: dict[str, bytes] = field(default_factory=dict)
+
+    @property
+    def t_gt_s(self) -> float | None:
+        return self.summary.get("t_gt_s")
+
+    def metric(self, name: str) -> np.ndarray:
+        """One column of the metric samples by name (see METRICS_COLUMNS)."""
+        return self.metrics[:, METRICS_COLUMNS.index(name)]
+
+    def write(self, out_dir: str | Path) -> Path:
+        """Write the run directory; returns its path. Files: see docs/results.md."""
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "scenario.yaml").write_text(dump_scenario(self.scenario), encoding="utf-8")
+        (out / "metrics.csv").write_text(_csv(METRICS_COLUMNS, self.metrics, _METRIC_FMT), encoding="utf-8")
+        (out / "robots.csv").write_text(_csv(ROBOTS_COLUMNS, self.robots, _ROBOT_FMT), encoding="utf-8")
+        if self.scenario.output.tof_stream:
+            arrays = {}
+            for i, (t, d) in enumerate(self.tof):
+                arrays[f"time_s_{i}"] = t
+                arrays[f"tof_m_{i}"] = d
+            np.savez_compressed(out / "tof.npz", **arrays)
+        for name, data in self.extra_files.items():
+            (out / name).write_bytes(data)
+        (out / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n", encoding="utf-8")
+        return out
+
+
+_METRIC_FMT = ["%.4f"] + ["%.6g"] * len(METRIC_NAMES) + ["%d"]
+_ROBOT_FMT = ["%.4f", "%d", "%.5f", "%.5f", "%.5f", "%.5f", "%.5f", "%.4f", "%d"]
+
+
+def _csv(columns, rows: np.ndarray, fmt) -> str:
+    buf = io.StringIO()
+    buf.write(",".join(columns) + "\n")
+    if len(rows):
+        np.savetxt(buf, rows, fmt=fmt, delimiter=",")
+    return buf.getvalue()
