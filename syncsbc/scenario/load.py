@@ -105,15 +105,20 @@ def read_yaml(path: Path) -> dict:
 
 
 def format_validation_error(exc: ValidationError) -> str:
-    """The first error of a pydantic ValidationError as 'field.path: what was expected'."""
-    err = exc.errors()[0]
+    """The most specific error of a pydantic ValidationError as 'field.path: what was expected'.
+
+    For a union (a controller id or an inline spec) pydantic reports every branch; the deepest
+    location is the branch the user meant.
+    """
+    errors = exc.errors()
+    err = max(errors, key=lambda e: len(e["loc"]))
     loc = ".".join(str(p) for p in err["loc"] if not _is_union_tag(p))
     msg = err["msg"]
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, ") :]
     if err["type"] == "extra_forbidden":
         msg = "unknown key"
-    more = len(exc.errors()) - 1
+    more = len(errors) - 1
     suffix = f" (and {more} more error{'s' if more > 1 else ''})" if more else ""
     return f"{loc}: {msg}{suffix}" if loc else f"{msg}{suffix}"
 

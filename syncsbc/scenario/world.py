@@ -124,7 +124,7 @@ def check_placement(arena: ArenaConfig, robots: RobotsConfig) -> None:
     r = robots.radius_m
     p = robots.placement
     if 2 * r >= min(w, h):
-        raise ValueError(f"robots of radius {r} m do not fit an arena of {w:.3f} m x {h:.3f} m")
+        raise ValueError(f"robots.radius_m: robots of radius {r} m do not fit an arena of {w:.3f} m x {h:.3f} m")
     if isinstance(p, ExplicitPlacement):
         for i, pose in enumerate(p.poses):
             if not (r <= pose.x_m <= w - r and r <= pose.y_m <= h - r):
@@ -143,15 +143,15 @@ def check_placement(arena: ArenaConfig, robots: RobotsConfig) -> None:
         need_w = (min(cols, robots.count) - 1) * p.dx_m + 2 * r
         need_h = (rows - 1) * p.dy_m + 2 * r
         if p.dx_m < 2 * r or (rows > 1 and p.dy_m < 2 * r):
-            raise ValueError(f"grid spacing is smaller than a robot's diameter ({2 * r} m): robots would overlap")
+            raise ValueError(f"robots.placement: grid spacing is smaller than a robot's diameter ({2 * r} m): robots would overlap")
         if need_w > w + 1e-9 or need_h > h + 1e-9:
             raise ValueError(
-                f"a grid of {robots.count} robots ({cols} per row, {rows} rows) needs "
+                f"robots.placement: a grid of {robots.count} robots ({cols} per row, {rows} rows) needs "
                 f"{need_w:.3f} m x {need_h:.3f} m but the arena is {w:.3f} m x {h:.3f} m"
             )
     else:  # random
         disc = math.pi * (r + p.clearance_m) ** 2 * robots.count
         if disc > 0.5 * w * h:
             raise ValueError(
-                f"{robots.count} robots cover {disc / (w * h):.0%} of the arena; random placement needs at most 50%"
+                f"robots.placement: {robots.count} robots cover {disc / (w * h):.0%} of the arena; random placement needs at most 50%"
             )

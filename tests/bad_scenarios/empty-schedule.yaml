@@ -1,0 +1,2 @@
+# expect: behavior.schedule: List should have at least 1 item
+behavior: {schedule: []}

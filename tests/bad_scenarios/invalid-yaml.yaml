@@ -1,0 +1,3 @@
+# expect: invalid YAML
+robots: {count: 8
+duration_s: 3

@@ -1,0 +1,2 @@
+# expect: nothere.yaml: file not found
+include: nothere.yaml

@@ -1,0 +1,2 @@
+# expect: seed: Input should be greater than or equal to 0
+seed: -1

@@ -1,0 +1,2 @@
+# expect: an override needs halted: true or a controller
+behavior: {overrides: [{robots: [1]}]}

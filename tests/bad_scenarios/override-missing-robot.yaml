@@ -1,0 +1,2 @@
+# expect: robot(s) [9] do not exist (count is 8)
+behavior: {overrides: [{robots: [9], halted: true}]}

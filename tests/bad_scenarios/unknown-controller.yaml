@@ -1,0 +1,2 @@
+# expect: behavior.schedule.0.controller: unknown controller id
+behavior: {schedule: [{controller: Z9}]}

@@ -1,0 +1,2 @@
+# expect: robots.cont: unknown key
+robots: {cont: 8}

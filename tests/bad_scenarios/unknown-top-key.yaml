@@ -1,0 +1,2 @@
+# expect: robotz: unknown key
+robotz: {count: 8}

@@ -1,0 +1,2 @@
+# expect: robots.count: Input should be a valid integer
+robots: {count: eight}

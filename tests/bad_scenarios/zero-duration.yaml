@@ -1,0 +1,2 @@
+# expect: duration_s: Input should be greater than 0
+duration_s: 0
