@@ -6,6 +6,7 @@ from pydantic import Field, model_validator
 
 from .base import Section
 from .behavior import BehaviorConfig, ControlConfig
+from .classifier import ClassifierConfig
 from .measure import MetricsConfig, OutputConfig
 from .world import ArenaConfig, PhysicsConfig, RobotsConfig, SensorConfig, check_placement
 
@@ -25,6 +26,7 @@ class Scenario(Section):
     behavior: BehaviorConfig = Field(default_factory=BehaviorConfig)
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
+    classifier: ClassifierConfig = Field(default_factory=ClassifierConfig)
 
     @model_validator(mode="after")
     def _cross_checks(self) -> "Scenario":
