@@ -93,40 +93,34 @@ class Simulation:
 
     # ------------------------------------------------------------------ the tick
 
-    def _sense(self, t0: float, t1: float) -> None:
-        due = self.next_read_s < t1
-        while due.any():
-            robots = np.flatnonzero(due)
-            times = self.next_read_s[robots].copy()
-            d = self.sensor.read(robots)
-            self.recorder.tof(robots, times, d)
-            for listener in self.tof_listeners:
-                listener(robots, times, d)
-            # A control update earlier in this interval than a read must not see that read: keep the
-            # previous reading for those robots until after their control update.
-            self._apply_controls(t1, before=times, robots=robots)
-            self.tof_m[robots] = d
-            self.tof_time_s[robots] = times
-            self.detected[robots] = d < self.detect_below_m
-            self.next_read_s[robots] += self.read_period_s
-            due = self.next_read_s < t1
+    def _sense_and_control(self, t1: float) -> None:
+        """Every sensor read and control update due before ``t1``, in time order per robot.
 
-    def _apply_controls(self, t1: float, before: np.ndarray | None = None, robots: np.ndarray | None = None) -> None:
-        """Run control updates due before ``t1`` (or, per robot, before that robot's pending read time)."""
-        if robots is None:
-            robots = np.arange(self.n)
-            limit = np.full(self.n, t1)
-        else:
-            limit = before
-        due_mask = self.next_control_s[robots] < limit
-        while due_mask.any():
-            r = robots[due_mask]
-            tc = self.next_control_s[r]
-            v, w = self.schedule.commands(float(tc.min()), self.detected[r], r)
-            self.cmd_v[r] = v
-            self.cmd_w[r] = w
-            self.next_control_s[r] += self.control_period_s
-            due_mask = self.next_control_s[robots] < limit
+        A robot whose control update comes before its read in this interval decides on its previous
+        reading. Reads of all robots due together are computed in one vectorized call.
+        """
+        while True:
+            read_due = self.next_read_s < t1
+            ctrl_due = self.next_control_s < t1
+            if not (read_due.any() or ctrl_due.any()):
+                return
+            ctrl_first = ctrl_due & (~read_due | (self.next_control_s < self.next_read_s))
+            if ctrl_first.any():
+                r = np.flatnonzero(ctrl_first)
+                self.cmd_v[r], self.cmd_w[r] = self.schedule.commands(self.env.now, self.detected[r], r)
+                self.next_control_s[r] += self.control_period_s
+            reads = read_due & ~ctrl_first
+            if reads.any():
+                robots = np.flatnonzero(reads)
+                times = self.next_read_s[robots].copy()
+                d = self.sensor.read(robots)
+                self.recorder.tof(robots, times, d)
+                for listener in self.tof_listeners:
+                    listener(robots, times, d)
+                self.tof_m[robots] = d
+                self.tof_time_s[robots] = times
+                self.detected[robots] = d < self.detect_below_m
+                self.next_read_s[robots] += self.read_period_s
 
     def _physics(self, until_s: float, progress: ProgressFn | None):
         dt = self.scenario.physics.dt_s
@@ -143,8 +137,7 @@ class Simulation:
                 return
             self.world.set_commands(self.cmd_v, self.cmd_w)
             t1 = (k + 1) * dt
-            self._sense(now, t1)
-            self._apply_controls(t1)
+            self._sense_and_control(t1)
             self.world.step()
             k += 1
             if progress is not None and now - last_progress >= 1.0:

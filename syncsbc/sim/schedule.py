@@ -46,6 +46,8 @@ class BehaviorSchedule:
         self.entered_s = np.zeros(n)
         self.pending_s = np.full(n, np.inf)  # time a triggered on_sync switch takes effect
         self.switches: list[Switch] = [Switch(0.0, i, 0) for i in range(n)]
+        self._gains_key: tuple | None = None
+        self._gains = np.zeros((n, 4))
         self._overrides = [
             (ov.from_s, np.array(ov.robots, dtype=int), HALTED if ov.halted else resolve_controller(ov.controller))
             for ov in config.overrides
@@ -103,18 +105,23 @@ class BehaviorSchedule:
                     out[r] = ctrl
         return out
 
+    def gains(self, now_s: float) -> np.ndarray:
+        """(N, 4) array of each robot's (V_f, a_f, V_t, a_t) at ``now_s``; cached until a switch or override starts."""
+        key = (self._switch_count(), sum(now_s >= f for f, _, _ in self._overrides))
+        if key != self._gains_key:
+            ctrls = self.controllers(now_s)
+            self._gains = np.array([[c.v_f_mps, c.omega_f_radps, c.v_t_mps, c.omega_t_radps] for c in ctrls])
+            self._gains_key = key
+        return self._gains
+
+    def _switch_count(self) -> int:
+        return len(self.switches)
+
     def commands(self, now_s: float, detected: np.ndarray, robots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(v m/s, omega rad/s) for ``robots`` given their ``detected`` flags."""
-        ctrls = self.controllers(now_s)
-        v = np.empty(len(robots))
-        w = np.empty(len(robots))
-        for j, (r, d) in enumerate(zip(robots, detected)):
-            c = ctrls[r]
-            if d:
-                v[j], w[j] = c.v_t_mps, c.omega_t_radps
-            else:
-                v[j], w[j] = c.v_f_mps, c.omega_f_radps
-        return v, w
+        g = self.gains(now_s)[robots]
+        d = np.asarray(detected, dtype=bool)
+        return np.where(d, g[:, 2], g[:, 0]), np.where(d, g[:, 3], g[:, 1])
 
     def behavior_of_step(self, step: int) -> str | None:
         return self.steps[step].behavior
