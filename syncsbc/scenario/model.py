@@ -7,7 +7,9 @@ from pydantic import Field, model_validator
 from .base import Section
 from .behavior import BehaviorConfig, ControlConfig
 from .classifier import ClassifierConfig
+from .faults import FaultsConfig, check_faults
 from .measure import MetricsConfig, OutputConfig
+from .network import NetworkConfig, check_network
 from .world import ArenaConfig, PhysicsConfig, RobotsConfig, SensorConfig, check_placement
 
 
@@ -27,6 +29,8 @@ class Scenario(Section):
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
     classifier: ClassifierConfig = Field(default_factory=ClassifierConfig)
+    network: NetworkConfig = Field(default_factory=NetworkConfig)
+    faults: FaultsConfig = Field(default_factory=FaultsConfig)
 
     @model_validator(mode="after")
     def _cross_checks(self) -> "Scenario":
@@ -36,4 +40,6 @@ class Scenario(Section):
             if bad:
                 raise ValueError(f"behavior.overrides.{i}.robots: robot(s) {bad} do not exist (count is {n})")
         check_placement(self.arena, self.robots)
+        check_network(self.network, n)
+        check_faults(self.faults, n)
         return self
