@@ -1,0 +1,149 @@
+"""The message journal: every send, delivery and drop, in the order they happened; ``messages.csv``.
+
+The medium writes entries in groups (one per message and outcome: "copies 3, 5 and 6 of message 12
+delivered at 1.25 s"), which keeps recording cheap; ``rows()`` expands them, one row per event.
+Columns of ``messages.csv``:
+
+    t_s        time of the event, seconds
+    event      send | deliver | drop
+    msg_id     message id (0, 1, 2, ... in send order)
+    kind       message type (``Message.kind``)
+    sender     sending robot
+    receiver   receiving robot (empty on send rows)
+    bytes      message size on the wire, bytes
+    latency_s  delivery time minus send time, seconds (deliver rows only)
+    reason     why a copy was dropped (drop rows only), one of ``REASONS``
+    duplicate  1 for a duplicated copy, else 0
+
+Floats are written with ``repr``, so a journal and its file are byte-identical across machines.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+#: Why a copy may be dropped.
+REASONS = ("out_of_range", "loss", "partition", "blackout", "collision", "queue_full", "crashed", "occluded")
+#: Event codes: 0 send, 1 deliver, 2 + REASONS.index(reason) for a drop.
+SEND, DELIVER = 0, 1
+DROP = {reason: 2 + i for i, reason in enumerate(REASONS)}
+OUT_OF_RANGE, LOSS, PARTITION, BLACKOUT, COLLISION, QUEUE_FULL, CRASHED, OCCLUDED = (DROP[r] for r in REASONS)
+
+COLUMNS = ("t_s", "event", "msg_id", "kind", "sender", "receiver", "bytes", "latency_s", "reason", "duplicate")
+
+Row = tuple[float, str, int, str, int, int | None, int, float | None, str | None, int]
+
+
+class MessageJournal:
+    """Append-only record of message events. ``len(journal)`` is the number of rows."""
+
+    def __init__(self) -> None:
+        self.messages: list[tuple[float, int, str, int]] = []  #: per message id: (t_send_s, sender, kind, bytes)
+        self.entries: list[tuple[float, int, int, tuple[int, ...], bool]] = []  #: (t_s, code, msg_id, receivers, dup)
+        self._columns: tuple[int, dict[str, np.ndarray]] | None = None  # (entries it was built from, columns)
+
+    def send(self, t: float, sender: int, kind: str, nbytes: int) -> int:
+        """Record a broadcast at ``t`` seconds; returns its message id."""
+        mid = len(self.messages)
+        self.messages.append((t, sender, kind, nbytes))
+        self.entries.append((t, SEND, mid, (), False))
+        return mid
+
+    def record(self, t: float, code: int, mid: int, receivers: tuple[int, ...], dup: bool = False) -> None:
+        """Record that the copies of message ``mid`` to ``receivers`` were delivered (DELIVER) or dropped."""
+        self.entries.append((t, code, mid, receivers, dup))
+
+    def __len__(self) -> int:
+        return sum(len(e[3]) if e[1] != SEND else 1 for e in self.entries)
+
+    # ----------------------------------------------------------------- reading
+
+    def rows(self) -> Iterator[Row]:
+        """One row per event, in the order they happened (see the module docstring for the columns)."""
+        msgs = self.messages
+        for t, code, mid, receivers, dup in self.entries:
+            t0, sender, kind, nbytes = msgs[mid]
+            if code == SEND:
+                yield (t, "send", mid, kind, sender, None, nbytes, None, None, 0)
+                continue
+            event = "deliver" if code == DELIVER else "drop"
+            latency = t - t0 if code == DELIVER else None
+            reason = None if code == DELIVER else REASONS[code - 2]
+            for r in receivers:
+                yield (t, event, mid, kind, sender, r, nbytes, latency, reason, int(dup))
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The rows as numpy arrays: t_s, code, msg_id, sender, receiver (-1 on sends), bytes, latency_s (NaN
+        unless delivered), dup; plus kinds (per row, object) for grouping. Cached until the next record."""
+        if self._columns is not None and self._columns[0] == len(self.entries):
+            return self._columns[1]
+        n = len(self)
+        t = np.empty(n)
+        code = np.empty(n, dtype=np.int8)
+        mid = np.empty(n, dtype=np.int64)
+        receiver = np.empty(n, dtype=np.int64)
+        dup = np.empty(n, dtype=bool)
+        k = 0
+        for et, ec, em, er, ed in self.entries:
+            m = len(er) if ec != SEND else 1
+            t[k : k + m], code[k : k + m], mid[k : k + m], dup[k : k + m] = et, ec, em, ed
+            receiver[k : k + m] = er if ec != SEND else -1
+            k += m
+        msgs = self.messages
+        t_send = np.array([m[0] for m in msgs], dtype=float)
+        sender = np.array([m[1] for m in msgs], dtype=np.int64)
+        nbytes = np.array([m[3] for m in msgs], dtype=np.int64)
+        kinds = np.array([m[2] for m in msgs], dtype=object)
+        latency = np.where(code == DELIVER, t - t_send[mid], np.nan)
+        columns = {
+            "t_s": t,
+            "code": code,
+            "msg_id": mid,
+            "sender": sender[mid],
+            "receiver": receiver,
+            "bytes": nbytes[mid],
+            "latency_s": latency,
+            "dup": dup,
+            "kind": kinds[mid],
+        }
+        self._columns = (len(self.entries), columns)
+        return columns
+
+    # ----------------------------------------------------------------- files
+
+    def write_csv(self, path: str | Path) -> Path:
+        """Write ``messages.csv`` (header + one line per row); returns the path."""
+        path = Path(path)
+        with path.open("w", newline="", encoding="utf-8") as fh:
+            out = csv.writer(fh, lineterminator="\n")
+            out.writerow(COLUMNS)
+            out.writerows(
+                (repr(t), ev, mid, kind, s, "" if r is None else r, b, "" if lat is None else repr(lat), why or "", d)
+                for t, ev, mid, kind, s, r, b, lat, why, d in self.rows()
+            )
+        return path
+
+    @classmethod
+    def read_csv(cls, path: str | Path) -> "MessageJournal":
+        """A journal from a ``messages.csv`` (one entry per row); ``write_csv`` gives the same bytes back."""
+        journal = cls()
+        codes = {"deliver": DELIVER, **{f"drop:{r}": c for r, c in DROP.items()}}
+        with Path(path).open(newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            if tuple(header or ()) != COLUMNS:
+                raise ValueError(f"{path}: not a messages.csv (header {header})")
+            for line in reader:
+                t, ev, mid, kind, sender, receiver, nbytes, _lat, reason, dup = line
+                if ev == "send":
+                    if int(mid) != len(journal.messages):
+                        raise ValueError(f"{path}: message ids out of order at msg_id {mid}")
+                    journal.send(float(t), int(sender), kind, int(nbytes))
+                else:
+                    code = codes[ev if ev == "deliver" else f"drop:{reason}"]
+                    journal.record(float(t), code, int(mid), (int(receiver),), dup == "1")
+        return journal

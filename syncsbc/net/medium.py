@@ -1,0 +1,398 @@
+"""The broadcast medium: who hears a message, whether, and when.
+
+``Medium.broadcast(sender, message)`` is called by the kernel at ``env.now``. The candidate receivers
+are the robots within the sender's transmit radius at that moment. Each copy then passes, in this
+order (the first that fails names the drop reason in the journal):
+
+  at send time      crashed (sender down), blackout (sender's radio off), queue_full (transmit queue),
+                    partition (a cut between the two), occluded (a body or wall in the way), loss
+  at delivery time  crashed (receiver down, or the sender died before its message left the radio),
+                    blackout (receiver's radio off), out_of_range (``range_check: both``), collision
+
+With ``range_check: delivery`` the range is judged only at delivery: candidates are the robots
+within radius + ``delivery_margin_m`` at send time, every verdict waits for the delivery time, and a
+candidate out of range then was never a receiver (no journal row). So for every message, the copies
+in the journal are exactly the robots in range at the configured check time, and each copy is either
+delivered or dropped for exactly one reason.
+
+Deliveries are SimPy events scheduled on the environment's heap, one per message (latency drawn per
+transmission) or one per copy (per receiver), never a process. Every random decision comes from the
+seeded streams ``net.loss``, ``net.latency``, ``net.duplicate`` and ``net.link``, and every outcome is
+journaled, so the same scenario and seed give a byte-identical ``messages.csv``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Sequence
+
+import networkx as nx
+import numpy as np
+import simpy
+from simpy.events import NORMAL, Event
+
+from ..protocols.base import Message
+from ..scenario.faults import FaultsConfig
+from ..scenario.network import NetworkConfig
+from ..sim.rng import RandomStreams
+from .capacity import Collisions, TxQueues
+from .draws import Draws
+from .faults import FaultTimeline, LinkState
+from .graph import hearing_digraph, radius_graph, squared_distances
+from .journal import (
+    BLACKOUT,
+    COLLISION,
+    CRASHED,
+    DELIVER,
+    LOSS,
+    OCCLUDED,
+    OUT_OF_RANGE,
+    PARTITION,
+    QUEUE_FULL,
+    MessageJournal,
+)
+from .models import latency_model, loss_model
+from .neighbours import Neighbourhoods
+from .occlusion import Segment, blocked_by_robots, blocked_by_walls
+
+#: Verdict of a candidate that turned out to be out of range at delivery under ``range_check: delivery``.
+_NOT_A_RECEIVER = -1
+_CODE_ORDER = (DELIVER, OUT_OF_RANGE, LOSS, PARTITION, BLACKOUT, COLLISION, QUEUE_FULL, CRASHED, OCCLUDED)
+_CODE_RANK = {code: rank for rank, code in enumerate(_CODE_ORDER)}
+
+
+class _Arrival(Event):
+    """Copies of one message due at one instant: a bare event with the medium's callback."""
+
+    def __init__(self, env: simpy.Environment, callback: Callable, payload: tuple):
+        # Event.__init__ inlined, as simpy.Timeout does, because there is one of these per delivery.
+        self.env = env
+        self.callbacks = [callback]
+        self._value = None
+        self._ok = True
+        self.payload = payload
+
+
+class Medium:
+    """Asynchronous broadcast over a radius graph with latency, loss, capacity and faults.
+
+    ``positions()`` returns the current (N, 2) positions in metres (read at send and delivery time; it
+    should be cheap: the array the kernel updates each physics tick). ``deliver(receiver, message)`` is
+    called at delivery time. ``faults`` is the ``faults`` section or a ready ``FaultTimeline``.
+    ``obstacles`` are wall segments for ``occlusion.walls``; ``body_radius_m`` sizes robot bodies for
+    ``occlusion.robots``.
+    """
+
+    def __init__(
+        self,
+        env: simpy.Environment,
+        config: NetworkConfig,
+        faults: FaultsConfig | FaultTimeline,
+        streams: RandomStreams,
+        n_robots: int,
+        positions: Callable[[], np.ndarray],
+        deliver: Callable[[int, Message], None],
+        journal: MessageJournal,
+        obstacles: Sequence[Segment] | None = None,
+        body_radius_m: float = 0.058,
+    ):
+        self.env = env
+        self.config = config
+        self.n_robots = n = int(n_robots)
+        self.journal = journal
+        self._positions = positions
+        self._deliver = deliver
+        self.faults = faults if isinstance(faults, FaultTimeline) else FaultTimeline(faults, n, streams)
+        self.radii_m: list[float] = config.radii_m(n)  #: transmit radius per robot, metres
+        self._r2 = [r * r for r in self.radii_m]
+        self._mode = config.range_check
+        margin = config.delivery_margin_m if self._mode == "delivery" else 0.0
+        self._reach2 = [(r + margin) ** 2 for r in self.radii_m]
+        self.latency = latency_model(config.latency, streams)
+        self.loss = loss_model(config.loss, streams)
+        self._dup_p = config.duplicate_p
+        self._dup = Draws(streams.generator("net.duplicate")) if self._dup_p > 0 else None
+        cap = config.capacity
+        self.queues = TxQueues(n, cap.bitrate_bps, cap.queue_limit) if cap.bitrate_bps else None
+        self.collisions = Collisions(n) if cap.collisions else None
+        self._body = float(body_radius_m)
+        self._occlude_robots = config.occlusion.robots
+        walls = np.asarray(obstacles if obstacles is not None else [], dtype=float).reshape(-1, 2, 2)
+        self._walls = walls if config.occlusion.walls and len(walls) else None
+        self._fifo = config.ordering == "fifo"
+        self._last_tx = [-math.inf] * n
+        self._last_link: dict[tuple[int, int], float] = {}
+        self._crashed = [False] * n
+        self._n_crashed = 0
+        self._crash_times: list[list[float]] = [[] for _ in range(n)]
+        self._link_faults = self.faults.has_link_faults
+        self._link = self.faults.link_state(-math.inf)
+        self._nbrs = Neighbourhoods(positions, self._reach2)
+        plain = self._mode == "send" and self.collisions is None and self.queues is None
+        #: broadcasts need only the loss check when the sender is up and no link fault holds
+        self._lean = plain and not self._occlude_robots and self._walls is None
+        #: arrivals need no check while no robot is down and no radio is off
+        self._simple_arrival = plain
+
+    # ----------------------------------------------------------------- state
+
+    def set_crashed(self, robot: int, crashed: bool) -> None:
+        """Mark ``robot`` down or back up at ``env.now``; a crash also empties its transmit queue."""
+        if crashed == self._crashed[robot]:
+            return
+        self._crashed[robot] = crashed
+        self._n_crashed += 1 if crashed else -1
+        if crashed:
+            self._crash_times[robot].append(self.env.now)
+            if self.queues is not None:
+                self.queues.clear(robot)
+
+    def is_crashed(self, robot: int) -> bool:
+        return self._crashed[robot]
+
+    def _link_state(self, now: float) -> LinkState:
+        state = self._link
+        if not state.start_s <= now < state.end_s:
+            state = self._link = self.faults.link_state(now)
+        return state
+
+    # ----------------------------------------------------------------- sending
+
+    def broadcast(self, sender: int, message: Message) -> int:
+        """Send ``message`` from ``sender`` now; returns its message id. Outcomes go to the journal."""
+        now = self.env.now
+        nbytes = message.size_bytes()
+        journal = self.journal
+        mid = journal.send(now, sender, message.kind, nbytes)
+        self._nbrs.refresh()
+        recv, d2 = self._nbrs.of(sender)
+        if not recv:
+            return mid
+        state = self._link_state(now) if self._link_faults else None
+        if self._lean and (state is None or state.quiet) and not self._crashed[sender]:
+            # Nothing but loss can stop a copy at send time.
+            dists = [q**0.5 for q in d2] if self.loss.needs_distance else None
+            recv, lost = self.loss.split(sender, recv, dists)
+            if lost:
+                journal.record(now, LOSS, mid, tuple(lost))
+                if not recv:
+                    return mid
+            self._schedule(now, mid, message, sender, recv, None, now)
+            return mid
+        return self._broadcast_checked(now, mid, message, nbytes, sender, recv, d2, state)
+
+    def _broadcast_checked(
+        self, now: float, mid: int, message: Message, nbytes: int, sender: int, recv: list[int], d2: list[float],
+        state: LinkState | None,
+    ) -> int:
+        """``broadcast`` with every send-time check (faults, capacity, occlusion, deferred verdicts)."""
+        defer = self._mode == "delivery"
+        code = 0
+        if self._crashed[sender]:
+            code = CRASHED
+        elif state is not None and sender in state.radio_off:
+            code = BLACKOUT
+        window = None
+        if not code and self.queues is not None:
+            window = self.queues.enqueue(sender, now, nbytes)
+            if window is None:
+                code = QUEUE_FULL
+        if code:
+            if not defer:
+                self.journal.record(now, code, mid, tuple(recv))
+                return mid
+            verdict = [code] * len(recv)
+        else:
+            verdict = self._send_verdicts(self._nbrs.pos, d2, sender, recv, state)
+        if not defer and any(verdict):
+            self._record_groups(now, mid, recv, verdict)
+            recv = [j for j, v in zip(recv, verdict) if not v]
+            if not recv:
+                return mid
+            verdict = None
+        elif not any(verdict):
+            verdict = None
+        tx_start, tx_end = window if window is not None else (now, now)
+        if self.collisions is not None:
+            passed = recv if verdict is None else [j for j, v in zip(recv, verdict) if not v]
+            self.collisions.add(mid, passed, tx_start, tx_end, now)
+        self._schedule(now, mid, message, sender, recv, verdict, tx_end)
+        return mid
+
+    def _send_verdicts(
+        self, pos: np.ndarray, d2: list[float], sender: int, recv: list[int], state: LinkState | None
+    ) -> list[int]:
+        """Per-copy send-time verdicts: 0 (passes) or the drop code, in the documented order."""
+        verdict = [0] * len(recv)
+        if state is not None and state.cuts:
+            for k, j in enumerate(recv):
+                if state.blocked(sender, j):
+                    verdict[k] = PARTITION
+        if self._occlude_robots:
+            near = np.flatnonzero(squared_distances(pos, sender) <= (math.sqrt(self._reach2[sender]) + self._body) ** 2)
+            for k in np.flatnonzero(blocked_by_robots(pos, sender, recv, self._body, near)).tolist():
+                verdict[k] = verdict[k] or OCCLUDED
+        if self._walls is not None:
+            for k in np.flatnonzero(blocked_by_walls(pos, sender, recv, self._walls)).tolist():
+                verdict[k] = verdict[k] or OCCLUDED
+        alive = [k for k, v in enumerate(verdict) if not v] if any(verdict) else range(len(recv))
+        if alive:
+            targets = [recv[k] for k in alive]
+            dists = [d2[k] ** 0.5 for k in alive] if self.loss.needs_distance else None
+            lost = set(self.loss.split(sender, targets, dists)[1])
+            for k in alive:
+                if recv[k] in lost:
+                    verdict[k] = LOSS
+        return verdict
+
+    @staticmethod
+    def _at(now: float, t: float) -> tuple[float, float]:
+        """The delay from ``now`` whose arrival ``now + delay`` (as SimPy adds it) is at least ``t``,
+        and that arrival time."""
+        d = t - now if t > now else 0.0
+        while now + d < t:
+            d = math.nextafter(d, math.inf)
+        return d, now + d
+
+    def _schedule(
+        self, now: float, mid: int, message: Message, sender: int, recv: list[int], verdict: list[int] | None,
+        tx_end: float,
+    ) -> None:
+        """Schedule arrivals: one event per message (latency per transmission) or one per copy, then
+        duplicates. ``verdict`` holds deferred send-time verdicts (None: every copy passed)."""
+        env, latency, fifo, at = self.env, self.latency, self._fifo, self._at
+        callback = self._arrive
+        passed = recv if verdict is None else [j for j, v in zip(recv, verdict) if not v]
+        if not latency.per_copy:
+            t = tx_end + latency.delay(sender, -1)
+            if fifo:
+                last = self._last_tx[sender]
+                if t < last:
+                    t = last
+            delay = t - now
+            if now + delay < t or delay < 0.0:
+                delay, t = at(now, t)
+            else:
+                t = now + delay
+            if fifo:
+                self._last_tx[sender] = t
+            env.schedule(_Arrival(env, callback, (mid, message, sender, recv, verdict, False, now, tx_end)), NORMAL, delay)
+            first = dict.fromkeys(passed, t) if self._dup is not None else None
+        else:
+            last_link = self._last_link
+            first = {} if self._dup is not None else None
+            for k, j in enumerate(recv):
+                t = tx_end + latency.delay(sender, j)
+                if fifo:
+                    prev = last_link.get((sender, j))
+                    if prev is not None and t < prev:
+                        t = prev
+                delay = t - now
+                if now + delay < t or delay < 0.0:
+                    delay, t = at(now, t)
+                else:
+                    t = now + delay
+                if fifo:
+                    last_link[(sender, j)] = t
+                v = None if verdict is None or not verdict[k] else [verdict[k]]
+                env.schedule(_Arrival(env, callback, (mid, message, sender, [j], v, False, now, tx_end)), NORMAL, delay)
+                if first is not None and v is None:
+                    first[j] = t
+        if first:
+            p = self._dup_p
+            for (j, t_first), u in zip(first.items(), self._dup.take(len(first))):
+                if u < p:
+                    delay, _ = at(now, max(t_first, tx_end + latency.delay(sender, j)))
+                    payload = (mid, message, sender, [j], None, True, now, tx_end)
+                    env.schedule(_Arrival(env, callback, payload), NORMAL, delay)
+
+    # ----------------------------------------------------------------- delivering
+
+    def _arrive(self, event: _Arrival) -> None:
+        mid, message, sender, recv, verdict, dup, t_send, tx_end = event.payload
+        now = self.env.now
+        if verdict is None and self._simple_arrival and self._n_crashed == 0:
+            if not self._link_faults or not self._link_state(now).radio_off:
+                self.journal.record(now, DELIVER, mid, tuple(recv), dup)
+                deliver = self._deliver
+                for j in recv:
+                    deliver(j, message)
+                return
+        verdict = list(verdict) if verdict is not None else [0] * len(recv)
+        verdict = self._arrival_verdicts(now, sender, recv, verdict, dup, t_send, tx_end, mid)
+        self._record_groups(now, mid, recv, verdict, dup)
+        deliver = self._deliver
+        for j, v in zip(recv, verdict):
+            if v == DELIVER:
+                deliver(j, message)
+
+    def _arrival_verdicts(
+        self, now: float, sender: int, recv: list[int], verdict: list[int], dup: bool, t_send: float, tx_end: float, mid: int
+    ) -> list[int]:
+        """Final verdict per copy: DELIVER, a drop code, or _NOT_A_RECEIVER."""
+        if self._mode != "send":
+            nbrs = self._nbrs
+            nbrs.refresh()
+            r2 = self._r2[sender]
+            outside = [nbrs.d2(sender, j) > r2 for j in recv]
+        else:
+            outside = [False] * len(recv)
+        collided = [False] * len(recv)
+        if self.collisions is not None and not dup:
+            hit = self.collisions.collided
+            collided = [not v and hit(mid, j) for j, v in zip(recv, verdict)]
+        died = tx_end > t_send and any(t_send <= c < tx_end for c in self._crash_times[sender])
+        state = self._link_state(now) if self._link_faults else None
+        crashed = self._crashed
+        for k, j in enumerate(recv):
+            if self._mode == "delivery" and outside[k]:
+                verdict[k] = _NOT_A_RECEIVER
+            elif verdict[k]:
+                continue
+            elif died or crashed[j]:
+                verdict[k] = CRASHED
+            elif state is not None and j in state.radio_off:
+                verdict[k] = BLACKOUT
+            elif outside[k]:
+                verdict[k] = OUT_OF_RANGE
+            elif collided[k]:
+                verdict[k] = COLLISION
+            else:
+                verdict[k] = DELIVER
+        return verdict
+
+    def _record_groups(self, now: float, mid: int, recv: list[int], verdict: list[int], dup: bool = False) -> None:
+        """Journal the copies of ``mid`` grouped by verdict, in ``_CODE_ORDER`` (verdicts 0 and
+        _NOT_A_RECEIVER are not recorded)."""
+        groups: dict[int, list[int]] = {}
+        for j, v in zip(recv, verdict):
+            if v > 0:
+                groups.setdefault(v, []).append(j)
+        record = self.journal.record
+        for code in sorted(groups, key=_CODE_RANK.__getitem__):
+            record(now, code, mid, tuple(groups[code]), dup)
+
+    # ----------------------------------------------------------------- analysis
+
+    def graph(self, now: float | None = None) -> nx.Graph:
+        """The radius graph of current positions: nodes with ``pos``, ``crashed``, ``radio_off``; edges
+        (mutual range) with ``dist_m`` and ``cut`` (a partition at ``now`` blocks either direction)."""
+        t = self.env.now if now is None else now
+        state = self.faults.link_state(t)
+        g = radius_graph(self._positions(), self.radii_m)
+        for i, attrs in g.nodes(data=True):
+            attrs["crashed"] = self._crashed[i]
+            attrs["radio_off"] = i in state.radio_off
+        for i, j, attrs in g.edges(data=True):
+            attrs["cut"] = state.blocked(i, j) or state.blocked(j, i)
+        return g
+
+    def hearing(self, now: float | None = None) -> nx.DiGraph:
+        """Directed graph of who can hear whom at ``now``: within the sender's radius, not cut, neither end
+        crashed or blacked out (loss, occlusion and collisions aside)."""
+        t = self.env.now if now is None else now
+        state = self.faults.link_state(t)
+        g = hearing_digraph(self._positions(), self.radii_m)
+        down = {i for i in g if self._crashed[i] or i in state.radio_off}
+        g.remove_edges_from([(i, j) for i, j in g.edges if i in down or j in down or state.blocked(i, j)])
+        return g

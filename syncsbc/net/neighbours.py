@@ -1,0 +1,100 @@
+"""Each sender's receivers at the current positions, found cheaply enough to do at every broadcast.
+
+Two caches make this cheap (a Verlet list, as in molecular dynamics):
+
+- Candidate lists: for each sender, the robots within its reach plus a skin, computed from reference
+  positions. While no robot has moved more than half the skin since then, every robot within reach
+  now is on that list, so only the list needs checking; when one has, the lists are rebuilt.
+- Positions: the kernel's array is read at every call, and the work above is redone only when its
+  bytes differ from the last call's (positions change once per physics tick; not at all in a static
+  scene).
+
+The exact test on the short list, ``dx*dx + dy*dy <= reach**2`` on Python floats, is the same IEEE
+arithmetic as ``graph.squared_distances``, so the verdict at the boundary is the same.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .graph import radius_pairs
+
+#: Default skin, metres: with robots at 0.2 m/s (the HeRo limit), lists last at least 0.5 s.
+SKIN_M = 0.2
+
+
+class Neighbourhoods:
+    """``of(sender)``: robots within ``sqrt(reach2_m2[sender])`` of the sender (sender excluded), ascending,
+    with their squared distances (square metres), at the positions of the last ``refresh``."""
+
+    def __init__(self, positions: Callable[[], np.ndarray], reach2_m2: Sequence[float], skin_m: float = SKIN_M):
+        self._positions = positions
+        self._reach2 = list(reach2_m2)
+        self._outer_m = max((r**0.5 for r in self._reach2), default=0.0) + skin_m
+        self._half_skin2 = (skin_m / 2) ** 2
+        self._key: bytes | None = None
+        self._ref: np.ndarray | None = None  # positions the candidate lists were computed from
+        self._cand: list[list[int]] = []
+        self._xs: list[float] = []
+        self._ys: list[float] = []
+        self._found: dict[int, tuple[list[int], list[float]]] = {}
+        self.pos: np.ndarray = np.empty((0, 2))  #: the positions of the last refresh, metres
+
+    def refresh(self) -> np.ndarray:
+        """Read the current positions (redoing cached work if they changed) and return them."""
+        pos = self._positions()
+        key = pos.tobytes()
+        if key != self._key:
+            self._key = key
+            self.pos = pos
+            self._found.clear()
+            self._xs = pos[:, 0].tolist()
+            self._ys = pos[:, 1].tolist()
+            ref = self._ref
+            if ref is None or ref.shape != pos.shape:
+                self._rebase(pos)
+            else:
+                moved = pos - ref
+                if float((moved[:, 0] * moved[:, 0] + moved[:, 1] * moved[:, 1]).max()) > self._half_skin2:
+                    self._rebase(pos)
+        return pos
+
+    def _rebase(self, pos: np.ndarray) -> None:
+        """Candidate lists of every robot from one KD-tree query at ``pos``."""
+        self._ref = np.array(pos, dtype=float, copy=True)
+        n = len(pos)
+        pairs, _ = radius_pairs(self._ref, self._outer_m)
+        src = np.concatenate([pairs[:, 0], pairs[:, 1]])
+        dst = np.concatenate([pairs[:, 1], pairs[:, 0]])
+        order = np.lexsort((dst, src))
+        src, dst = src[order], dst[order]
+        cuts = np.searchsorted(src, np.arange(1, n))
+        self._cand = [part.tolist() for part in np.split(dst, cuts)]
+
+    def of(self, sender: int) -> tuple[list[int], list[float]]:
+        """Receivers of ``sender`` and their squared distances."""
+        found = self._found.get(sender)
+        if found is not None:
+            return found
+        cand = self._cand[sender]
+        xs, ys = self._xs, self._ys
+        x, y, reach2 = xs[sender], ys[sender], self._reach2[sender]
+        recv: list[int] = []
+        dist2: list[float] = []
+        for j in cand:
+            dx = xs[j] - x
+            dy = ys[j] - y
+            q = dx * dx + dy * dy
+            if q <= reach2:
+                recv.append(j)
+                dist2.append(q)
+        found = self._found[sender] = (recv, dist2)
+        return found
+
+    def d2(self, a: int, b: int) -> float:
+        """Squared distance between robots ``a`` and ``b`` at the positions of the last refresh, square metres."""
+        dx = self._xs[b] - self._xs[a]
+        dy = self._ys[b] - self._ys[a]
+        return dx * dx + dy * dy
