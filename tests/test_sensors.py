@@ -133,13 +133,15 @@ def _compare_backends(world, cfg, robots=None):
         (5, {}),
         (8, {"rays": 1, "fov_deg": 0.0}),
         (30, {"rays": 9, "fov_deg": 60.0}),
-        (150, {}),
-        (150, {"rays": 3, "fov_deg": 120.0, "range_m": 1.0}),
+        (60, {"rays": 2, "fov_deg": 10.0}),
+        (200, {}),
+        (200, {"rays": 3, "fov_deg": 120.0, "range_m": 1.0}),
         (400, {"rays": 1}),
     ],
 )
 def test_numpy_backend_equals_pymunk_queries_on_random_scenes(n, cfg):
     """Both the small-swarm (every pair) and the large-swarm (cKDTree) paths match pymunk to 1e-6 m."""
+    assert sensors_mod.KDTREE_MIN_ROBOTS <= 200  # the last three cases take the cKDTree path
     seen = 0
     for seed in range(3):
         hits = _compare_backends(random_scene(n, seed), cfg)
@@ -162,9 +164,19 @@ def _driven_scene(n, seconds, pile):
     return world
 
 
+PATHS = {"every pair": 10**9, "cKDTree": 0}  # values for KDTREE_MIN_ROBOTS
+
+
+@pytest.fixture(scope="module")
+def driven_scenes():
+    return {False: _driven_scene(100, 5.0, pile=False), True: _driven_scene(100, 20.0, pile=True)}
+
+
+@pytest.mark.parametrize("path", PATHS)
 @pytest.mark.parametrize("pile", [False, True])
-def test_numpy_backend_equals_pymunk_in_driven_and_jammed_scenes(pile):
-    world = _driven_scene(100, 20.0 if pile else 5.0, pile)
+def test_numpy_backend_equals_pymunk_in_driven_and_jammed_scenes(pile, path, driven_scenes, monkeypatch):
+    monkeypatch.setattr(sensors_mod, "KDTREE_MIN_ROBOTS", PATHS[path])
+    world = driven_scenes[pile]
     sensor = sensor_of(world)
     org = sensor.origins(np.arange(world.n))
     p = world.positions()
@@ -178,14 +190,34 @@ def test_numpy_backend_equals_pymunk_in_driven_and_jammed_scenes(pile):
         assert (hits >= 0).mean() > 0.8  # in a pile nearly every sensor looks at a neighbour
 
 
-def test_pruned_and_exhaustive_paths_agree(monkeypatch):
-    world = _driven_scene(120, 3.0, pile=False)
-    idx = np.arange(0, 120, 2)
+@pytest.mark.parametrize("pile", [False, True])
+def test_pruned_and_exhaustive_paths_agree(pile, driven_scenes, monkeypatch):
+    world = driven_scenes[pile]
+    idx = np.arange(0, world.n, 2)
+    monkeypatch.setattr(sensors_mod, "KDTREE_MIN_ROBOTS", 0)
     pruned = sensor_of(world).true_distances(idx)
     monkeypatch.setattr(sensors_mod, "KDTREE_MIN_ROBOTS", 10**9)
     exhaustive = sensor_of(world).true_distances(idx)
     np.testing.assert_allclose(pruned[0], exhaustive[0], atol=1e-12)
     np.testing.assert_array_equal(pruned[1], exhaustive[1])
+
+
+def test_pruning_certificate_does_not_stop_at_the_nearest_neighbours(monkeypatch):
+    """The robot in view is only the 7th nearest to the sensor, and the wall is near too.
+
+    The 6 nearest (the robot itself and a ring behind and beside it) are all out of view, so the
+    first stage must not settle on the wall: a farther robot could still be nearer than the wall.
+    """
+    monkeypatch.setattr(sensors_mod, "KDTREE_MIN_ROBOTS", 0)
+    monkeypatch.setattr(sensors_mod, "KNN", 6)
+    sensor_x = W - 0.3  # the wall is 0.3 m ahead
+    a = (sensor_x - R, 0.7)
+    ring = [(a[0] + 0.16 * math.cos(p), a[1] + 0.16 * math.sin(p)) for p in np.radians([90, 135, 180, 225, 270])]
+    b = (sensor_x + 0.24, 0.7)  # 0.24 m from the sensor: farther than every ring robot (<= 0.218 m)
+    world = world_of([(*a, 0.0), *[(x, y, 0.0) for x, y in ring], (*b, 0.0)])
+    d, hit = sensor_of(world).true_distances([0])
+    assert hit[0] == 6
+    assert d[0] == pytest.approx(0.24 - R, abs=1e-9)
 
 
 def test_noise_is_distance_proportional_and_unbiased():

@@ -6,19 +6,23 @@ ray along the heading), each ``range_m`` long. A ray stops at the first robot bo
 arena wall (the inner faces x = 0, x = width_m, y = 0, y = height_m). The true distance is the nearest
 stop over all rays, measured from the sensor, or ``range_m`` when nothing lies within range. Because
 every ray leaves the body outwards (the half-cone is below 90 degrees), a robot never sees itself; a
-sensor that starts inside another body or a wall (contacts overlap by at most pymunk's slop) reads 0.
+sensor that starts inside another body (a fresh contact overlaps for a tick or two) reads 0, and so do
+rays that start beyond a wall face and point outwards.
 
 Reading. ``d + noise_frac * d * z`` with z standard normal, clipped to [0, range_m], rounded to
 ``quantum_m``; with probability ``dropout_p`` the sample is lost and reads ``range_m``. A reading with
 nothing in range is exactly ``range_m``. Robot i's z and dropout draws come from its own Generator,
 buffered in blocks, so adding robots or reading robots in another order never changes robot i's noise.
 
-Backends. ``"numpy"`` (the default, fastest at 8, 100 and 1000 robots; see docs/world.md) intersects
-rays with circles and walls analytically, pruning candidate robots by a bounding disc of the cone
-(brute force for small swarms, a scipy cKDTree above ``KDTREE_MIN_ROBOTS``) and then by the cone
-itself. ``"pymunk"`` runs one ``segment_query_first`` per ray; it is the reference the numpy backend is
-tested against, and it differs only where a sensor starts inside another body (pymunk ignores that
-body; numpy reads 0).
+Backends. ``"numpy"`` (the default; the fastest at 8, 100 and 1000 robots, see docs/world.md)
+intersects every ray analytically with the circles and the four wall lines. Swarms below
+``KDTREE_MIN_ROBOTS`` test every (sensor, robot) pair in one dense array. Larger ones build one scipy
+cKDTree per call: each sensor first tests its ``KNN`` nearest robots, which settles it when its answer
+is no farther than the k-th neighbour's surface (always so in a pile-up); the rest test only the
+robots inside the smallest disc containing their cone that also pass a cone test. ``"pymunk"`` runs
+one ``Space.segment_query_first`` per ray; it is the reference the numpy backend is tested against.
+The two differ only where a sensor starts inside another body (pymunk ignores that body; numpy
+reads 0).
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ from ..scenario.world import SensorConfig
 from .world import World
 
 #: Swarms at least this large prune candidate robots with a cKDTree; smaller ones test every pair.
-KDTREE_MIN_ROBOTS = 64
+KDTREE_MIN_ROBOTS = 128
 #: Nearest robots tested per sensor in the first pruning stage.
 KNN = 6
 #: Noise draws buffered per robot (a speed knob; it does not change the numbers drawn).
@@ -64,20 +68,22 @@ class TofSensor:
         offsets = np.linspace(-half, half, config.rays) if config.rays > 1 else np.zeros(1)
         self.ray_offsets_rad = offsets
         co, so = np.cos(offsets), np.sin(offsets)
-        # head (m, 2) @ _rot (2, 2 * rays) gives every ray direction: the heading rotated by each offset.
-        self._rot = np.stack([np.column_stack([co, so]).ravel(), np.column_stack([-so, co]).ravel()])
+        # _rot (2 * rays, 2) @ head.T (2, m): every ray's x components (first rays rows), then its y
+        # components; ray k is the heading rotated by offsets[k].
+        self._rot = np.block([[co[:, None], -so[:, None]], [so[:, None], co[:, None]]])
+        self._nrays = config.rays
         self._tan_half, self._cos_half = math.tan(half), math.cos(half)
         # Smallest disc (centre at distance `_ball_ahead` along the heading) that contains the cone.
         r = world.radius_m
         L = self.range_m
         enc_mid = L * math.sqrt(max(0.25, 1.25 - math.cos(half)))
         self._ball_ahead, self._ball_r = (L / 2, enc_mid + r) if enc_mid < L else (0.0, L + r)
-        self._half = np.array([world.width_m / 2, world.height_m / 2])
+        self._half = (world.width_m / 2, world.height_m / 2)
         self._rngs = list(noise_rngs)
+        self._frac, self._dropout, self._quantum = config.noise_frac, config.dropout_p, config.quantum_m
         self._noisy = config.noise_frac > 0 or config.dropout_p > 0
         n = world.n
-        self._z = np.zeros((n, _NOISE_BLOCK))
-        self._u = np.zeros((n, _NOISE_BLOCK))
+        self._zu = np.zeros((n, _NOISE_BLOCK, 2))
         self._cursor = np.full(n, _NOISE_BLOCK, dtype=np.intp)  # all empty: filled on first read
         self._shape_index = {shape: i for i, shape in enumerate(world.shapes)}
 
@@ -86,17 +92,17 @@ class TofSensor:
         """Noisy readings, metres, for the distinct robot indices ``robots`` (one sample each)."""
         idx = np.asarray(robots, dtype=np.intp).reshape(-1)
         d, _ = self.true_distances(idx)
-        cfg = self.config
         L = self.range_m
+        if idx.size == 0:
+            return d
         if self._noisy:
-            z, u = self._draw(idx)
-            d = np.where(d < L, d * (1.0 + cfg.noise_frac * z), L)
-            d = np.maximum(d, 0.0)
-        if cfg.quantum_m > 0:
-            d = np.round(d / cfg.quantum_m) * cfg.quantum_m
+            zu = self._draw(idx)
+            d = np.maximum(np.where(d < L, d * (1.0 + self._frac * zu[:, 0]), L), 0.0)
+        if self._quantum > 0:
+            d = np.round(d / self._quantum) * self._quantum
         d = np.minimum(d, L)
-        if cfg.dropout_p > 0:
-            d[u < cfg.dropout_p] = L
+        if self._dropout > 0:
+            d[zu[:, 1] < self._dropout] = L
         return d
 
     def true_distances(self, robots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -118,109 +124,134 @@ class TofSensor:
         return self.world.positions()[idx] + self.world.radius_m * self.world.heading_vectors()[idx]
 
     # ------------------------------------------------------------------ noise
-    def _draw(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _draw(self, idx: np.ndarray) -> np.ndarray:
+        """(m, 2): a standard normal (noise) and a uniform in [0, 1) (dropout) per robot read."""
         cur = self._cursor[idx]
-        empty = idx[cur >= _NOISE_BLOCK]
-        if empty.size:
-            for i in empty.tolist():
+        if cur.max() >= _NOISE_BLOCK:
+            for i in idx[cur >= _NOISE_BLOCK].tolist():
                 g = self._rngs[i]
-                self._z[i] = g.standard_normal(_NOISE_BLOCK)
-                self._u[i] = g.random(_NOISE_BLOCK)
-            self._cursor[empty] = 0
+                self._zu[i, :, 0] = g.standard_normal(_NOISE_BLOCK)
+                self._zu[i, :, 1] = g.random(_NOISE_BLOCK)
+                self._cursor[i] = 0
             cur = self._cursor[idx]
         self._cursor[idx] = cur + 1
-        return self._z[idx, cur], self._u[idx, cur]
+        return self._zu[idx, cur]
 
     # ------------------------------------------------------------------ numpy backend
+    # Arrays below keep the sensor axis (m) last and contiguous, and reduce over leading axes (rays,
+    # candidates): numpy reduces short trailing axes many times slower.
     def _numpy_distances(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         world = self.world
         L, r = self.range_m, world.radius_m
         pos = world.positions()
         head = world.heading_vectors()[idx]  # (m, 2)
-        org = pos[idx] + r * head  # (m, 2) sensor positions
-        rays = (head @ self._rot).reshape(idx.size, -1, 2)  # (m, rays, 2) unit directions
+        ox, oy = (pos[idx] + r * head).T  # sensor positions, each (m,)
+        u = self._rot @ head.T  # (2 * rays, m): x components of every ray, then y components
+        ux, uy = u[: self._nrays], u[self._nrays :]
         with np.errstate(divide="ignore", invalid="ignore"):
-            best = self._wall_distances(org, rays)
+            wall = self._wall_distances(ox, oy, ux, uy)
             if world.n < KDTREE_MIN_ROBOTS:
-                near, who = self._hits(idx, org, rays, pos, None)
+                near, who = self._hits(idx, ox, oy, ux, uy, pos[:, 0][:, None], pos[:, 1][:, None])
             else:
-                near, who = self._hits_pruned(idx, org, head, rays, pos, best)
-        body = near < best
-        best = np.minimum(np.where(body, near, best), L)
-        hit = np.where(body & (best < L), who, -1)
-        return best, hit
+                near, who = self._hits_pruned(idx, ox, oy, head, ux, uy, pos, wall)
+        cap = np.minimum(wall, L)
+        hit = np.where(near < cap, who, -1)
+        return np.minimum(near, cap), hit
 
-    def _wall_distances(self, org: np.ndarray, rays: np.ndarray) -> np.ndarray:
+    def _wall_distances(self, ox: np.ndarray, oy: np.ndarray, ux: np.ndarray, uy: np.ndarray) -> np.ndarray:
         """(m,) distance from each sensor to the wall along its nearest ray, metres, at least 0.
 
-        Along one axis a ray from inside meets the face ahead at half/|u| - (o - centre)/u; a ray that
-        starts beyond a face and points further out gives a negative value, clamped to 0.
+        A ray that starts beyond a face and points further out gives a negative value, clamped to 0.
         Call under ``np.errstate(divide="ignore", invalid="ignore")``.
         """
-        half = self._half
-        inv = 1.0 / rays
-        t = half * np.abs(inv) - (org - half)[:, None, :] * inv  # nan only where u = 0 mid-arena
-        return np.maximum(np.fmin.reduce(t, axis=2).min(axis=1), 0.0)
+        hw, hh = self._half
+        # Distance to the face ahead along each axis: (W - o) / u for u > 0, -o / u for u < 0.
+        tx = (hw * (1.0 + np.sign(ux)) - ox) / ux  # (rays, m); +-inf or nan where u = 0
+        ty = (hh * (1.0 + np.sign(uy)) - oy) / uy
+        return np.maximum(np.fmin(tx, ty).min(axis=0), 0.0)
 
     def _hits(
-        self, idx: np.ndarray, org: np.ndarray, rays: np.ndarray, pos: np.ndarray, cand: np.ndarray | None
+        self,
+        idx: np.ndarray,
+        ox: np.ndarray,
+        oy: np.ndarray,
+        ux: np.ndarray,
+        uy: np.ndarray,
+        cx: np.ndarray,
+        cy: np.ndarray,
+        cand: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Nearest body hit per sensor (distance, robot index; inf, -1 for none), testing every ray
-        against every robot, or against the robots ``cand`` (m, k) when given. The sensor's own robot
-        is skipped. Call under ``np.errstate(invalid="ignore")``."""
+        """Nearest body hit per sensor: (distance, robot index), inf where none (the index is then
+        meaningless). ``cx``, ``cy`` (k, m) are the centres tested against sensor j's rays (column j):
+        every robot (k = n, index = row) or ``cand`` (k, m) robot indices. The sensor's own robot is
+        skipped. Call under ``np.errstate(invalid="ignore")``."""
         r = self.world.radius_m
-        rows = np.arange(idx.size)
+        m = idx.size
+        cols = np.arange(m)
+        dx, dy = cx - ox, cy - oy  # (k, m)
+        cc = dx * dx + dy * dy - r * r  # squared centre distance minus squared radius
         if cand is None:
-            d = pos[None, :, :] - org[:, None, :]  # (m, n, 2)
+            cc[idx, cols] = np.inf  # never the robot itself
         else:
-            d = pos[cand] - org[:, None, :]  # (m, k, 2)
-        cc = (d * d).sum(axis=2) - r * r  # (m, k): squared distance minus squared radius
-        if cand is None:
-            cc[rows, idx] = np.inf  # never the robot itself
-        else:
-            cc[cand == idx[:, None]] = np.inf
-        t = _entry(d @ rays.transpose(0, 2, 1), cc[:, :, None]).min(axis=2)  # (m, k) nearest ray
-        t = np.where(cc < 0, 0.0, t)  # sensor inside that body: blocked at 0
-        k = t.argmin(axis=1)
-        near = t[rows, k]
-        who = k if cand is None else cand[rows, k]
-        return near, np.where(near < np.inf, who, -1)
+            cc[cand == idx] = np.inf
+        b = dx * ux[:, None, :] + dy * uy[:, None, :]  # (rays, k, m) projections on every ray
+        t = _entry(b, cc).min(axis=0)  # (k, m) nearest ray
+        t[cc < 0] = 0.0  # sensor inside that body: blocked at 0
+        k = t.argmin(axis=0)
+        near = t[k, cols]
+        return near, (k if cand is None else cand[k, cols])
 
     def _hits_pruned(
-        self, idx: np.ndarray, org: np.ndarray, head: np.ndarray, rays: np.ndarray, pos: np.ndarray, wall: np.ndarray
+        self,
+        idx: np.ndarray,
+        ox: np.ndarray,
+        oy: np.ndarray,
+        head: np.ndarray,
+        ux: np.ndarray,
+        uy: np.ndarray,
+        pos: np.ndarray,
+        wall: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Nearest body hit per sensor for large swarms, in two stages sharing one cKDTree.
 
-        Stage 1 tests each sensor's ``KNN`` nearest robots; a result is final when it is no farther than
-        the k-th neighbour's distance minus the radius (no other body can be nearer). Stage 2 takes the
-        rest and tests every robot in the smallest disc around the cone that survives the cone test.
+        1. Each sensor's ``KNN`` nearest robots. The result is final when it is no farther than the
+           k-th neighbour's surface: no other body can be nearer (settles nearly every sensor in a pile).
+        2. For the rest, every robot in the smallest disc containing the cone that passes a cone test.
         """
-        r = self.world.radius_m
-        n, m = self.world.n, idx.size
+        r, n = self.world.radius_m, self.world.n
         tree = cKDTree(pos)
+        px, py = pos[:, 0], pos[:, 1]
         k = min(KNN, n)
-        dist, cand = tree.query(org, k=k)
-        near, who = self._hits(idx, org, rays, pos, cand)
+        dist, cand = tree.query(np.column_stack([ox, oy]), k=k)
+        dist = dist.reshape(idx.size, k)
+        cand = np.ascontiguousarray(cand.reshape(idx.size, k).T)  # (k, m)
+        near, who = self._hits(idx, ox, oy, ux, uy, px[cand], py[cand], cand)
         if k == n:
             return near, who
         todo = np.flatnonzero(np.minimum(near, wall) > dist[:, -1] - r)
         if todo.size == 0:
             return near, who
-        centres = org[todo] + self._ball_ahead * head[todo]
+
+        hx, hy = head[todo, 0], head[todo, 1]
+        tox, toy = ox[todo], oy[todo]
+        centres = np.column_stack([tox + self._ball_ahead * hx, toy + self._ball_ahead * hy])
         pairs = cKDTree(centres).sparse_distance_matrix(tree, self._ball_r, output_type="ndarray")
         qi = pairs["i"].astype(np.intp)
         qj = pairs["j"].astype(np.intp)
-        d = pos[qj] - org[todo][qi]
-        h = head[todo][qi]
+        dx = px[qj] - tox[qi]
+        dy = py[qj] - toy[qi]
+        hxq, hyq = hx[qi], hy[qi]
         # Keep only circles within r of the cone: ahead of the sensor and close to its sector.
-        f = (d * h).sum(axis=1)
-        lat = np.abs(d[:, 0] * h[:, 1] - d[:, 1] * h[:, 0])
-        keep = np.flatnonzero((f >= -r) & (lat <= f * self._tan_half + r / self._cos_half) & (qj != idx[todo][qi]))
+        f = dx * hxq + dy * hyq
+        lat = np.abs(dx * hyq - dy * hxq)
+        ok = (f >= -r) & (lat <= f * self._tan_half + r / self._cos_half) & (qj != idx[todo][qi])
+        keep = np.flatnonzero(ok)
         if keep.size == 0:
             return near, who
-        qi, qj, d = qi[keep], qj[keep], d[keep]
-        cc = (d * d).sum(axis=1) - r * r
-        t = _entry(np.einsum("pc,pkc->pk", d, rays[todo][qi]), cc[:, None]).min(axis=1)
+        qi, qj, dx, dy = qi[keep], qj[keep], dx[keep], dy[keep]
+        rows = todo[qi]
+        cc = dx * dx + dy * dy - r * r
+        t = _entry(dx * ux[:, rows] + dy * uy[:, rows], cc).min(axis=0)  # (pairs,)
         t[cc < 0] = 0.0
         near2 = np.full(todo.size, np.inf)
         np.minimum.at(near2, qi, t)
