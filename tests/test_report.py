@@ -59,11 +59,12 @@ def write_run(path, n=5, duration_s=12.0, rate_hz=5.0, messages=False, beliefs=N
     (path / "scenario.yaml").write_text(yaml.safe_dump({"robots": {"count": n, "radius_m": 0.058}, "metrics": {"bands": "builtin"}}))
     if messages:
         with open(path / "messages.csv", "w") as fh:
-            fh.write("time_s,event,msg_id,sender,receiver,kind,bytes,latency_s,reason\n")
+            # The message journal's layout (syncsbc.net.journal): time column t_s, rows in event order.
+            fh.write("t_s,event,msg_id,kind,sender,receiver,bytes,latency_s,reason,duplicate\n")
             for k, tk in enumerate(t[::2]):
-                fh.write(f"{tk:.4f},send,{k},{k % n},,belief,12,,\n")
-                fh.write(f"{tk + 0.01:.4f},deliver,{k},{k % n},{(k + 1) % n},belief,12,0.01,\n")
-                fh.write(f"{tk + 0.01:.4f},drop,{k},{k % n},{(k + 2) % n},belief,12,,loss\n")
+                fh.write(f"{float(tk)!r},send,{k},belief,{k % n},,12,,,0\n")
+                fh.write(f"{float(tk) + 0.01!r},deliver,{k},belief,{k % n},{(k + 1) % n},12,0.01,,0\n")
+                fh.write(f"{float(tk) + 0.01!r},drop,{k},belief,{k % n},{(k + 2) % n},12,,loss,0\n")
     if beliefs is not None:
         with open(path / "beliefs.csv", "w") as fh:
             if beliefs == "semicolon":
@@ -109,6 +110,7 @@ def test_rundir_messages_and_vector_beliefs(tmp_path):
         run = RunDir(write_run(tmp_path / style, messages=True, beliefs=style))
         msgs = run.messages
         assert set(msgs["event"]) == {"send", "deliver", "drop"}
+        assert np.all(np.diff(msgs["time_s"]) >= 0) and set(msgs["reason"]) == {"", "loss"}
         assert np.isnan(msgs["receiver"][msgs["event"] == "send"]).all()
         assert np.isfinite(msgs["latency_s"][msgs["event"] == "deliver"]).all()
         b = run.beliefs
@@ -116,6 +118,19 @@ def test_rundir_messages_and_vector_beliefs(tmp_path):
         np.testing.assert_allclose(b["P"][-1, 0], [0.1, 0.8, 0.1])
         classes = belief_classes(b)
         assert classes[0, 0] == -1 and classes[-1, 0] == 1  # committed to cyclic pursuit late on
+
+
+def test_messages_time_column_names(run_dir):
+    (run_dir / "messages.csv").write_text("time_s,event,sender,receiver\n0.5,deliver,0,1\n0.2,send,1,\n")
+    msgs = RunDir(run_dir).messages
+    np.testing.assert_array_equal(msgs["time_s"], [0.2, 0.5])  # sorted by time
+    assert list(msgs["event"]) == ["send", "deliver"]
+    (run_dir / "messages.csv").write_text("when,event\n0.5,deliver\n")
+    with pytest.raises(UserError, match="time_s"):
+        RunDir(run_dir).messages
+    (run_dir / "messages.csv").write_text("t_s,event\nsoon,deliver\n")
+    with pytest.raises(UserError, match="line 2, column time_s"):
+        RunDir(run_dir).messages
 
 
 def test_missing_and_bad_run_dirs(tmp_path, run_dir):

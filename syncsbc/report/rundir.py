@@ -111,6 +111,25 @@ def _check_times(table: dict[str, np.ndarray], path: Path) -> None:
         raise UserError(f"line {int(np.flatnonzero(np.diff(t) < 0)[0]) + 3}: time_s goes backwards", source=str(path))
 
 
+def _time_alias(table: dict[str, np.ndarray], path: Path) -> dict[str, np.ndarray]:
+    """Accept ``t_s`` for the time column (the message journal's name); it must hold numbers."""
+    if "time_s" not in table and "t_s" in table:
+        table = {("time_s" if k == "t_s" else k): v for k, v in table.items()}
+    if "time_s" not in table:
+        raise UserError("missing column time_s (or t_s)", source=str(path))
+    t = table["time_s"]
+    if t.dtype.kind != "f" or t.ndim != 1:
+        for i, cell in enumerate(t.tolist()):
+            try:
+                _number(str(cell))
+            except ValueError:
+                raise UserError(f"line {i + 2}, column time_s: expected seconds, got {cell!r}", source=str(path)) from None
+        raise UserError("column time_s: expected one number per row", source=str(path))
+    if np.isnan(t).any():
+        raise UserError(f"line {int(np.flatnonzero(np.isnan(t))[0]) + 2}: empty time_s", source=str(path))
+    return table
+
+
 @dataclass(frozen=True)
 class Track:
     """Per-robot samples pivoted to a grid: time_s (T,), robot ids (N,), and per field a (T, N) or
@@ -295,13 +314,14 @@ class RunDir:
 
     @cached_property
     def messages(self) -> dict[str, np.ndarray] | None:
-        """messages.csv as columns (time_s, event, msg_id, sender, receiver, kind, bytes, latency_s, reason), or None."""
+        """messages.csv as columns (time_s, event, msg_id, kind, sender, receiver, bytes, latency_s, reason, ...),
+        sorted by time (the journal's ``t_s`` column is read as ``time_s``), or None when the run has none."""
         p = self.path / "messages.csv"
         if not p.is_file():
             return None
-        table = read_csv(p, required=MESSAGES_COLUMNS, numeric=("time_s",))
-        _check_times(table, p)
-        return table
+        table = _time_alias(read_csv(p, required=MESSAGES_COLUMNS[1:], numeric=()), p)
+        order = np.argsort(table["time_s"], kind="stable")
+        return {k: v[order] for k, v in table.items()}
 
     @cached_property
     def beliefs(self) -> Track | None:
@@ -309,7 +329,7 @@ class RunDir:
         p = self.path / "beliefs.csv"
         if not p.is_file():
             return None
-        table = read_csv(p, required=BELIEFS_COLUMNS)
+        table = _time_alias(read_csv(p, required=BELIEFS_COLUMNS[1:]), p)
         _check_times(table, p)
         try:
             return pivot(_group_vectors(table, keep=set(BELIEFS_COLUMNS)))
