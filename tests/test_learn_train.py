@@ -54,5 +54,8 @@ def test_stream_filter_and_short_splits(ds):
     only = ds.streams_where(behavior="dispersal")
     res = train(ds, TrainConfig(**{**CFG.__dict__, "epochs": 1}), streams=only)
     assert res.header["training"]["windows"]["train"] == len(ds.windows("train", 32, 8, only)[0])
+    sub = train(ds, TrainConfig(**{**CFG.__dict__, "epochs": 1, "train_stride": 16}))
+    assert sub.header["training"]["windows"]["train"] == len(ds.windows("train", 32, 16)[0])
+    assert sub.header["stride"] == 8  # the inference stride is kept
     with pytest.raises(UserError, match="val split has no windows"):
         train(ds, TrainConfig(**{**CFG.__dict__, "window": 100}))

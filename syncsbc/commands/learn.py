@@ -77,7 +77,7 @@ def register(app: typer.Typer) -> None:
         controllers: str = typer.Option("C1,C2,C3,D1,D2,D3,A1,A2,A3", help="Known controller ids, comma-separated."),
         seeds: str = typer.Option("0,1,2", help="Seeds (initial conditions), comma-separated."),
         robots: str = typer.Option("8", help="Swarm sizes, comma-separated."),
-        duration: float = typer.Option(180.0, "--duration", help="Simulated seconds per episode."),
+        duration: float = typer.Option(300.0, "--duration", help="Simulated seconds per episode."),
         variants: int = typer.Option(0, help="Seeded parameter variants per controller, in addition to it."),
         variant_scale: float = typer.Option(0.1, help="Relative size of a variant's parameter perturbation."),
         settle: float = typer.Option(0.0, "--settle", help="Extra seconds skipped after t_GT."),
@@ -118,7 +118,8 @@ def register(app: typer.Typer) -> None:
         seed: int = typer.Option(0, help="Seed for weights, dropout and batch order."),
         width: int = typer.Option(128, min=1, help="Filters / hidden size / model dimension."),
         window: int = typer.Option(600, min=1, help="Window length T, samples."),
-        stride: int = typer.Option(30, min=1, help="Samples between windows."),
+        stride: int = typer.Option(30, min=1, help="Samples between windows (inference and validation)."),
+        train_stride: int = typer.Option(None, min=1, help="Samples between training windows (default: --stride)."),
         patience: int = typer.Option(5, min=1, help="Epochs without validation improvement before stopping."),
         controllers: str = typer.Option(None, help="Train only on these controllers' streams (comma-separated)."),
         robots: str = typer.Option(None, help="Train only on these swarm sizes (comma-separated)."),
@@ -136,7 +137,7 @@ def register(app: typer.Typer) -> None:
         ds = load_dataset(data)
         keep = _stream_filter(ds, _csv(controllers), _ints(robots, "--robots"))
         cfg = TrainConfig(arch=arch, width=width, window=window, stride=stride, epochs=epochs,
-                          batch_size=batch_size, lr=lr, patience=patience, seed=seed)
+                          batch_size=batch_size, lr=lr, patience=patience, seed=seed, train_stride=train_stride)
         console = Console()
         with _progress(console) as p:
             res = train(ds, cfg, streams=keep, callbacks=_RichTraining(p, arch))
@@ -194,7 +195,7 @@ def register(app: typer.Typer) -> None:
         epochs: int = typer.Option(30, min=1), batch_size: int = typer.Option(64, min=1),
         lr: float = typer.Option(1e-3), seed: int = typer.Option(0), width: int = typer.Option(128, min=1),
         window: int = typer.Option(600, min=1), stride: int = typer.Option(30, min=1),
-        patience: int = typer.Option(5, min=1),
+        train_stride: int = typer.Option(None, min=1), patience: int = typer.Option(5, min=1),
     ) -> None:
         """Train every architecture on DATA; write comparison.md, comparison.json and comparison.png."""
         from ..learn.compare import compare_models, markdown_table
@@ -208,7 +209,7 @@ def register(app: typer.Typer) -> None:
             raise UserError(f"unknown architecture(s) {bad}; expected {', '.join(ARCHITECTURES)}", source="--archs")
         ds = load_dataset(data)
         base = TrainConfig(width=width, window=window, stride=stride, epochs=epochs, batch_size=batch_size, lr=lr,
-                           patience=patience, seed=seed)
+                           patience=patience, seed=seed, train_stride=train_stride)
         console = Console()
         with _progress(console) as p:
             rows = compare_models(ds, base, names, out_dir=out, callbacks_for=lambda a: _RichTraining(p, a))

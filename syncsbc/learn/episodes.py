@@ -37,7 +37,7 @@ class DatagenConfig:
     controllers: list[str] = field(default_factory=lambda: list(KNOWN_CONTROLLERS))
     seeds: list[int] = field(default_factory=lambda: [0, 1, 2])
     robots: list[int] = field(default_factory=lambda: [8])
-    duration_s: float = 180.0
+    duration_s: float = 300.0
     variants: int = 0
     variant_scale: float = 0.1
     variant_seed: int = 0

@@ -29,7 +29,11 @@ from .provenance import code_version
 
 @dataclass
 class TrainConfig:
-    """Training settings. ``window`` and ``stride`` are samples; ``lr`` is Adam's learning rate."""
+    """Training settings. ``window`` and ``stride`` are samples; ``lr`` is Adam's learning rate.
+
+    ``stride`` is recorded in the checkpoint as the inference stride and cuts the validation windows;
+    ``train_stride`` (default: ``stride``) cuts the training windows, so long datasets can be subsampled.
+    """
 
     arch: str = "tcn"
     width: int = 128
@@ -41,6 +45,7 @@ class TrainConfig:
     weight_decay: float = 0.0
     patience: int = 5
     seed: int = 0
+    train_stride: int | None = None
     model_options: dict[str, Any] = field(default_factory=dict)
 
 
@@ -66,11 +71,12 @@ class TrainResult:
 
 
 def _windows(ds: Dataset, split: str, cfg: TrainConfig, streams: Iterable[int] | None) -> tuple[np.ndarray, np.ndarray]:
-    x, y = ds.windows(split, cfg.window, cfg.stride, streams)
+    stride = (cfg.train_stride or cfg.stride) if split == "train" else cfg.stride
+    x, y = ds.windows(split, cfg.window, stride, streams)
     if len(x) == 0:
         raise UserError(
-            f"the {split} split has no windows of {cfg.window} samples (stride {cfg.stride}); use a shorter "
-            "window or longer episodes",
+            f"the {split} split has no windows of {cfg.window} samples (stride {stride}); use a shorter "
+            "window or longer episodes (datagen --duration)",
             source="dataset",
         )
     return x, y
