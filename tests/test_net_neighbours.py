@@ -1,0 +1,53 @@
+"""The neighbourhood cache (Verlet list + positions key) against brute force and the radius graph."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from syncsbc.net.graph import radius_graph, radius_pairs, squared_distances
+from syncsbc.net.neighbours import Neighbourhoods
+
+
+def brute(pos, s, r):
+    d2 = squared_distances(pos, s)
+    return [j for j in range(len(pos)) if j != s and d2[j] <= r * r]
+
+
+@given(
+    st.integers(2, 30),
+    st.floats(0.1, 1.0),
+    st.lists(st.floats(0.0, 0.3), min_size=1, max_size=12),
+    st.integers(0, 10**6),
+)
+def test_cache_equals_brute_force_while_robots_move_in_place(n, r, steps, seed):
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0, 2, (n, 2))
+    nb = Neighbourhoods(lambda: pos, [r * r] * n, skin_m=0.2)
+    for step in steps:
+        pos += rng.normal(0, step, (n, 2))  # sometimes within half the skin, sometimes far beyond
+        nb.refresh()
+        for s in range(n):
+            recv, d2 = nb.of(s)
+            assert recv == brute(pos, s, r)
+            assert d2 == [float(squared_distances(pos, s)[j]) for j in recv]
+
+
+def test_per_robot_reach_and_graph_agree_with_the_same_test():
+    rng = np.random.default_rng(1)
+    pos = rng.uniform(0, 3, (40, 2))
+    radii = rng.uniform(0.2, 1.0, 40)
+    nb = Neighbourhoods(lambda: pos, (radii**2).tolist())
+    nb.refresh()
+    for s in range(40):
+        assert nb.of(s)[0] == brute(pos, s, radii[s])
+    g = radius_graph(pos, radii)
+    mutual = {(i, j) for i in range(40) for j in range(i + 1, 40) if j in brute(pos, i, radii[i]) and i in brute(pos, j, radii[j])}
+    assert set(g.edges) == mutual
+
+
+def test_radius_pairs_boundary_is_inclusive():
+    pos = np.array([[0.0, 0.0], [0.3, 0.4], [1.0, 0.0]])  # 0-1 exactly 0.5 m apart
+    pairs, d2 = radius_pairs(pos, 0.5)
+    assert pairs.tolist() == [[0, 1]] and d2[0] <= 0.25
