@@ -68,6 +68,13 @@ class Simulation:
         self._segment_step = 0
         #: Called as fn(robots, times_s, tof_m) for every batch of sensor reads (on-board pipelines hook here).
         self.tof_listeners: list[Callable[[np.ndarray, np.ndarray, np.ndarray], None]] = []
+        #: Classifier, protocol stacks and radio; None when the scenario runs no protocol (physics only).
+        self.onboard = None
+        if _runs_protocol(sc):
+            from .onboard import Onboard
+
+            self.onboard = Onboard(self)
+            self.tof_listeners.append(self.onboard.on_tof)
 
     # ------------------------------------------------------------------ ground truth
 
@@ -85,6 +92,12 @@ class Simulation:
             self._segment_step = lead
             self._detector = self._new_detector(lead)
             self.recorder.start_segment(now, lead, self.schedule)
+
+    @property
+    def in_behavior(self) -> bool:
+        """Whether the swarm shows the current segment's behavior: converged, or inside its bands right now."""
+        d = self._detector
+        return d is not None and (d.t_gt_s is not None or d.inside_since_s is not None)
 
     @property
     def converged(self) -> bool:
@@ -135,7 +148,11 @@ class Simulation:
             self._sample(now)
             if now >= until_s - 1e-9:
                 return
-            self.world.set_commands(self.cmd_v, self.cmd_w)
+            if self.onboard is not None and self.onboard.down.any():
+                down = self.onboard.down
+                self.world.set_commands(np.where(down, 0.0, self.cmd_v), np.where(down, 0.0, self.cmd_w))
+            else:
+                self.world.set_commands(self.cmd_v, self.cmd_w)
             t1 = (k + 1) * dt
             self._sense_and_control(t1)
             self.world.step()
@@ -163,15 +180,26 @@ class Simulation:
         sc = self.scenario
         self.recorder.start_segment(0.0, 0, self.schedule)
         started = time.perf_counter()
+        if self.onboard is not None:
+            self.onboard.start()
         self.env.process(self._physics(sc.duration_s, progress))
-        self.env.run()
+        self.env.run(until=sc.duration_s + 1e-9)
         wall = time.perf_counter() - started
         self.recorder.end_segment(sc.duration_s, self._detector)
         if progress is not None:
             progress(sc.duration_s, sc.duration_s)
-        return self.recorder.result(
+        result = self.recorder.result(
             wall_time_s=wall, world=self.world, bands=self.bands, switches=self.schedule.switches
         )
+        if self.onboard is not None:
+            self.onboard.finish(result)
+        return result
+
+
+def _runs_protocol(scenario: Scenario) -> bool:
+    """Whether the scenario runs on-board protocol stacks (``protocol.stack`` other than 'none')."""
+    protocol = getattr(scenario, "protocol", None)
+    return protocol is not None and str(protocol.stack).lower() != "none"
 
 
 def simulate(scenario: Scenario, progress: ProgressFn | None = None) -> RunResult:

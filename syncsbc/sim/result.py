@@ -6,6 +6,7 @@ import io
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -42,7 +43,8 @@ class RunResult:
     robots: np.ndarray
     tof: list[tuple[np.ndarray, np.ndarray]]
     segments: list[Segment]
-    extra_files: dict[str, bytes] = field(default_factory=dict)
+    #: More files of the run directory: name -> bytes, or a function that writes that path.
+    extra_files: dict[str, bytes | Callable[[Path], object]] = field(default_factory=dict)
 
     @property
     def t_gt_s(self) -> float | None:
@@ -66,7 +68,10 @@ class RunResult:
                 arrays[f"tof_m_{i}"] = d
             np.savez_compressed(out / "tof.npz", **arrays)
         for name, data in self.extra_files.items():
-            (out / name).write_bytes(data)
+            if callable(data):
+                data(out / name)
+            else:
+                (out / name).write_bytes(data)
         (out / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n", encoding="utf-8")
         return out
 
