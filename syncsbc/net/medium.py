@@ -121,7 +121,7 @@ class Medium:
         self._walls = walls if config.occlusion.walls and len(walls) else None
         self._fifo = config.ordering == "fifo"
         self._last_tx = [-math.inf] * n
-        self._last_link: dict[tuple[int, int], float] = {}
+        self._last_link: dict[int, float] = {}  # sender * n_robots + receiver -> last arrival time
         self._crashed = [False] * n
         self._n_crashed = 0
         self._crash_times: list[list[float]] = [[] for _ in range(n)]
@@ -276,16 +276,18 @@ class Medium:
                 t = now + delay
             if fifo:
                 self._last_tx[sender] = t
-            env.schedule(_Arrival(env, callback, (mid, message, sender, recv, verdict, False, now, tx_end)), NORMAL, delay)
+            payload = (mid, message, sender, tuple(recv), verdict, False, now, tx_end)
+            env.schedule(_Arrival(env, callback, payload), NORMAL, delay)
             first = dict.fromkeys(passed, t) if self._dup is not None else None
         else:
-            last_link = self._last_link
+            schedule, last_link, base = env.schedule, self._last_link, sender * self.n_robots
+            delays = latency.delays(sender, recv)
             first = {} if self._dup is not None else None
             for k, j in enumerate(recv):
-                t = tx_end + latency.delay(sender, j)
+                t = tx_end + delays[k]
                 if fifo:
-                    prev = last_link.get((sender, j))
-                    if prev is not None and t < prev:
+                    prev = last_link.get(base + j, t)
+                    if t < prev:
                         t = prev
                 delay = t - now
                 if now + delay < t or delay < 0.0:
@@ -293,9 +295,9 @@ class Medium:
                 else:
                     t = now + delay
                 if fifo:
-                    last_link[(sender, j)] = t
-                v = None if verdict is None or not verdict[k] else [verdict[k]]
-                env.schedule(_Arrival(env, callback, (mid, message, sender, [j], v, False, now, tx_end)), NORMAL, delay)
+                    last_link[base + j] = t
+                v = None if verdict is None or not verdict[k] else (verdict[k],)
+                schedule(_Arrival(env, callback, (mid, message, sender, (j,), v, False, now, tx_end)), NORMAL, delay)
                 if first is not None and v is None:
                     first[j] = t
         if first:
@@ -303,7 +305,7 @@ class Medium:
             for (j, t_first), u in zip(first.items(), self._dup.take(len(first))):
                 if u < p:
                     delay, _ = at(now, max(t_first, tx_end + latency.delay(sender, j)))
-                    payload = (mid, message, sender, [j], None, True, now, tx_end)
+                    payload = (mid, message, sender, (j,), None, True, now, tx_end)
                     env.schedule(_Arrival(env, callback, payload), NORMAL, delay)
 
     # ----------------------------------------------------------------- delivering
@@ -313,7 +315,7 @@ class Medium:
         now = self.env.now
         if verdict is None and self._simple_arrival and self._n_crashed == 0:
             if not self._link_faults or not self._link_state(now).radio_off:
-                self.journal.record(now, DELIVER, mid, tuple(recv), dup)
+                self.journal.record(now, DELIVER, mid, recv, dup)
                 deliver = self._deliver
                 for j in recv:
                     deliver(j, message)
@@ -327,7 +329,8 @@ class Medium:
                 deliver(j, message)
 
     def _arrival_verdicts(
-        self, now: float, sender: int, recv: list[int], verdict: list[int], dup: bool, t_send: float, tx_end: float, mid: int
+        self, now: float, sender: int, recv: Sequence[int], verdict: list[int], dup: bool, t_send: float, tx_end: float,
+        mid: int,
     ) -> list[int]:
         """Final verdict per copy: DELIVER, a drop code, or _NOT_A_RECEIVER."""
         if self._mode != "send":
@@ -361,7 +364,7 @@ class Medium:
                 verdict[k] = DELIVER
         return verdict
 
-    def _record_groups(self, now: float, mid: int, recv: list[int], verdict: list[int], dup: bool = False) -> None:
+    def _record_groups(self, now: float, mid: int, recv: Sequence[int], verdict: Sequence[int], dup: bool = False) -> None:
         """Journal the copies of ``mid`` grouped by verdict, in ``_CODE_ORDER`` (verdicts 0 and
         _NOT_A_RECEIVER are not recorded)."""
         groups: dict[int, list[int]] = {}

@@ -40,6 +40,10 @@ class Latency:
     def delay(self, sender: int, receiver: int) -> float:
         raise NotImplementedError
 
+    def delays(self, sender: int, receivers: list[int]) -> list[float]:
+        """One draw per receiver, in order (the same numbers as calling ``delay`` for each), seconds."""
+        return [self.delay(sender, j) for j in receivers]
+
 
 class FixedLatency(Latency):
     def __init__(self, delay_s: float, per_copy: bool):
@@ -50,6 +54,9 @@ class FixedLatency(Latency):
     def delay(self, sender: int, receiver: int) -> float:
         return self._delay
 
+    def delays(self, sender: int, receivers: list[int]) -> list[float]:
+        return [self._delay] * len(receivers)
+
 
 class DrawnLatency(Latency):
     """Delays drawn i.i.d. from a vectorised sampler (uniform, min + exponential, min + lognormal)."""
@@ -57,10 +64,14 @@ class DrawnLatency(Latency):
     def __init__(self, draws: Draws, support_s: tuple[float, float], per_copy: bool):
         super().__init__(support_s)
         self._next = draws.next
+        self._take = draws.take
         self.per_copy = per_copy
 
     def delay(self, sender: int, receiver: int) -> float:
         return self._next()
+
+    def delays(self, sender: int, receivers: list[int]) -> list[float]:
+        return self._take(len(receivers))
 
 
 class LinkLatency(Latency):
@@ -136,11 +147,11 @@ class Bernoulli(Loss):
             return receivers, []
         if p >= 1.0:
             return [], receivers
-        kept: list[int] = []
-        lost: list[int] = []
-        for j, u in zip(receivers, self._take(len(receivers))):
-            (lost if u < p else kept).append(j)
-        return kept, lost
+        us = self._take(len(receivers))
+        lost = [j for j, u in zip(receivers, us) if u < p]
+        if not lost:
+            return receivers, lost
+        return [j for j, u in zip(receivers, us) if u >= p], lost
 
 
 class DistanceLoss(Loss):
