@@ -279,3 +279,35 @@ def test_bad_inputs_are_rejected():
         world.set_commands(np.zeros(2), np.zeros(2))
     with pytest.raises(ValueError, match="finite"):
         world.set_commands(np.array([np.nan]), np.zeros(1))
+
+
+def test_batch_row_mapping_survives_irregular_layouts_and_extra_bodies(monkeypatch):
+    import pymunk
+
+    from syncsbc.sim import world as world_mod
+
+    def trajectory(tweak=None):
+        world = random_world(10, seed=6)
+        if tweak:
+            tweak(world)
+        rng = np.random.default_rng(2)
+        out = []
+        for k in range(150):
+            if k % 10 == 0:
+                world.set_commands(rng.uniform(-0.2, 0.2, 10), rng.uniform(-2, 2, 10))
+            world.step()
+            out.append(np.column_stack([world.positions(), world.headings(), world.velocities()]))
+        return np.array(out)
+
+    reference = trajectory()
+
+    def add_body(world):  # someone adds a body to the space: the batch record order changes
+        extra = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        extra.position = (-1.0, -1.0)
+        world.space.add(extra)
+
+    np.testing.assert_array_equal(trajectory(add_body), reference)
+    assert world_mod._as_index([1, 3, 5]) == slice(1, 6, 2)
+    assert isinstance(world_mod._as_index([0, 3, 4]), np.ndarray)
+    monkeypatch.setattr(world_mod, "_as_index", lambda rows: np.array(rows, dtype=np.intp))
+    np.testing.assert_array_equal(trajectory(), reference)

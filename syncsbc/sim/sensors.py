@@ -78,7 +78,7 @@ class TofSensor:
         L = self.range_m
         enc_mid = L * math.sqrt(max(0.25, 1.25 - math.cos(half)))
         self._ball_ahead, self._ball_r = (L / 2, enc_mid + r) if enc_mid < L else (0.0, L + r)
-        self._half = (world.width_m / 2, world.height_m / 2)
+        self._half_col = np.repeat([world.width_m / 2, world.height_m / 2], config.rays)[:, None]
         self._rngs = list(noise_rngs)
         self._frac, self._dropout, self._quantum = config.noise_frac, config.dropout_p, config.quantum_m
         self._noisy = config.noise_frac > 0 or config.dropout_p > 0
@@ -145,11 +145,12 @@ class TofSensor:
         L, r = self.range_m, world.radius_m
         pos = world.positions()
         head = world.heading_vectors()[idx]  # (m, 2)
-        ox, oy = (pos[idx] + r * head).T  # sensor positions, each (m,)
+        org = pos[idx] + r * head  # (m, 2) sensor positions
+        ox, oy = org.T
         u = self._rot @ head.T  # (2 * rays, m): x components of every ray, then y components
         ux, uy = u[: self._nrays], u[self._nrays :]
         with np.errstate(divide="ignore", invalid="ignore"):
-            wall = self._wall_distances(ox, oy, ux, uy)
+            wall = self._wall_distances(org, u)
             if world.n < KDTREE_MIN_ROBOTS:
                 near, who = self._hits(idx, ox, oy, ux, uy, pos[:, 0][:, None], pos[:, 1][:, None])
             else:
@@ -158,17 +159,17 @@ class TofSensor:
         hit = np.where(near < cap, who, -1)
         return np.minimum(near, cap), hit
 
-    def _wall_distances(self, ox: np.ndarray, oy: np.ndarray, ux: np.ndarray, uy: np.ndarray) -> np.ndarray:
+    def _wall_distances(self, org: np.ndarray, u: np.ndarray) -> np.ndarray:
         """(m,) distance from each sensor to the wall along its nearest ray, metres, at least 0.
 
+        ``org`` (m, 2) are the sensors, ``u`` (2 * rays, m) the ray x components, then y components.
         A ray that starts beyond a face and points further out gives a negative value, clamped to 0.
         Call under ``np.errstate(divide="ignore", invalid="ignore")``.
         """
-        hw, hh = self._half
+        o = np.repeat(org.T, self._nrays, axis=0)  # (2 * rays, m), matching u
         # Distance to the face ahead along each axis: (W - o) / u for u > 0, -o / u for u < 0.
-        tx = (hw * (1.0 + np.sign(ux)) - ox) / ux  # (rays, m); +-inf or nan where u = 0
-        ty = (hh * (1.0 + np.sign(uy)) - oy) / uy
-        return np.maximum(np.fmin(tx, ty).min(axis=0), 0.0)
+        t = (self._half_col * (1.0 + np.sign(u)) - o) / u  # +-inf or nan where u = 0
+        return np.maximum(np.fmin(t[: self._nrays], t[self._nrays :]).min(axis=0), 0.0)
 
     def _hits(
         self,
@@ -200,6 +201,32 @@ class TofSensor:
         k = t.argmin(axis=0)
         near = t[k, cols]
         return near, (k if cand is None else cand[k, cols])
+
+    def _in_cone(self, dx: np.ndarray, dy: np.ndarray, hx: np.ndarray, hy: np.ndarray) -> np.ndarray:
+        """Whether a circle at offset (dx, dy) from a sensor heading (hx, hy) can touch its cone: it lies
+        ahead of the sensor (beyond -r along the heading) and within r of the cone's sector."""
+        r = self.world.radius_m
+        f = dx * hx + dy * hy
+        lat = np.abs(dx * hy - dy * hx)
+        return (f >= -r) & (lat <= f * self._tan_half + r / self._cos_half)
+
+    def _pair_hits(
+        self, m: int, qi: np.ndarray, qj: np.ndarray, dx: np.ndarray, dy: np.ndarray, ux: np.ndarray, uy: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Nearest hit per sensor over (sensor qi, robot qj, offset dx, dy) pairs: (distance, robot), inf
+        and -1 where none. ``ux``, ``uy`` are (rays, m). Call under ``np.errstate(invalid="ignore")``."""
+        r = self.world.radius_m
+        near = np.full(m, np.inf)
+        who = np.full(m, -1, dtype=np.intp)
+        if qi.size == 0:
+            return near, who
+        cc = dx * dx + dy * dy - r * r
+        t = _entry(dx * ux[:, qi] + dy * uy[:, qi], cc).min(axis=0)  # (pairs,) nearest ray
+        t[cc < 0] = 0.0  # sensor inside that body: blocked at 0
+        np.minimum.at(near, qi, t)
+        win = np.flatnonzero(t == near[qi])
+        who[qi[win]] = qj[win]
+        return near, who
 
     def _hits_pruned(
         self,
@@ -240,24 +267,9 @@ class TofSensor:
         qj = pairs["j"].astype(np.intp)
         dx = px[qj] - tox[qi]
         dy = py[qj] - toy[qi]
-        hxq, hyq = hx[qi], hy[qi]
-        # Keep only circles within r of the cone: ahead of the sensor and close to its sector.
-        f = dx * hxq + dy * hyq
-        lat = np.abs(dx * hyq - dy * hxq)
-        ok = (f >= -r) & (lat <= f * self._tan_half + r / self._cos_half) & (qj != idx[todo][qi])
-        keep = np.flatnonzero(ok)
-        if keep.size == 0:
-            return near, who
-        qi, qj, dx, dy = qi[keep], qj[keep], dx[keep], dy[keep]
-        rows = todo[qi]
-        cc = dx * dx + dy * dy - r * r
-        t = _entry(dx * ux[:, rows] + dy * uy[:, rows], cc).min(axis=0)  # (pairs,)
-        t[cc < 0] = 0.0
-        near2 = np.full(todo.size, np.inf)
-        np.minimum.at(near2, qi, t)
-        who2 = np.full(todo.size, -1, dtype=np.intp)
-        win = np.flatnonzero(t == near2[qi])
-        who2[qi[win]] = qj[win]
+        keep = np.flatnonzero(self._in_cone(dx, dy, hx[qi], hy[qi]) & (qj != idx[todo][qi]))
+        qi, qj = qi[keep], qj[keep]
+        near2, who2 = self._pair_hits(todo.size, qi, qj, dx[keep], dy[keep], ux[:, todo], uy[:, todo])
         better = near2 < near[todo]
         near[todo] = np.where(better, near2, near[todo])
         who[todo] = np.where(better, who2, who[todo])

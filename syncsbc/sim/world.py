@@ -264,15 +264,11 @@ class World:
                 [(b.angle, *b.position, *b.velocity, b.angular_velocity) for b in self._bodies], dtype=float
             ).reshape(self.n, 6)
         self._state = state
-        angle = state[:, 0]
         self._pos = state[:, 1:3]
         self._vel = state[:, 3:5]
         self._omega = state[:, 5]
-        self._theta = (angle + math.pi) % _TWO_PI - math.pi
-        hvec = np.empty((self.n, 2))
-        np.cos(angle, out=hvec[:, 0])
-        np.sin(angle, out=hvec[:, 1])
-        self._hvec = hvec
+        self._theta = None  # derived on first read after each step
+        self._hvec = None
 
     # ------------------------------------------------------------------ reads (cached per step)
     def positions(self) -> np.ndarray:
@@ -281,10 +277,17 @@ class World:
 
     def headings(self) -> np.ndarray:
         """(n,) headings, radians in [-pi, pi), counter-clockwise from +x."""
+        if self._theta is None:
+            self._theta = (self._state[:, 0] + math.pi) % _TWO_PI - math.pi
         return self._theta
 
     def heading_vectors(self) -> np.ndarray:
         """(n, 2) unit heading vectors (cos, sin)."""
+        if self._hvec is None:
+            hvec = np.empty((self.n, 2))
+            np.cos(self._state[:, 0], out=hvec[:, 0])
+            np.sin(self._state[:, 0], out=hvec[:, 1])
+            self._hvec = hvec
         return self._hvec
 
     def velocities(self) -> np.ndarray:
