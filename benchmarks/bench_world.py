@@ -1,0 +1,196 @@
+"""Throughput of the world and its sensors: physics + sensing ticks per second, and real-time factor.
+
+One tick = ``World.set_commands`` + ``World.step`` (50 Hz physics) + ``TofSensor.read`` for the robots whose
+22 Hz sample falls due in that tick, with binary-controller commands computed from the readings. Cases:
+8, 100 and 1000 robots driving a dispersal controller in an arena that keeps the 8-robot area per robot,
+and 100 robots jammed into one point (an aggregation pile-up, measured once the pile has formed).
+
+Every figure is the median of repeated runs; the CPU-time real-time factor beside the wall-clock one
+shows what the code costs when other processes share the cores. Baselines measured in the same run, on
+the same world:
+the bare ``pymunk.Space.step`` (``x bare step``: how much a full tick costs over pymunk alone) and the same
+tick with the pymunk segment-query sensor backend (``x pymunk sensor``: > 1 means the numpy backend is
+faster).
+
+    python benchmarks/bench_world.py [--quick] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+
+import numpy as np
+
+from syncsbc.scenario.world import ArenaConfig, PhysicsConfig, RandomPlacement, RobotsConfig, SensorConfig
+from syncsbc.sim.controllers import KNOWN_CONTROLLERS
+from syncsbc.sim.placement import initial_poses
+from syncsbc.sim.rng import RandomStreams
+from syncsbc.sim.sensors import TofSensor
+from syncsbc.sim.world import World
+
+PHYSICS_HZ = 50.0
+SENSOR_HZ = 22.0
+DETECT_M = 1.2  # the authors' rule: robot detected below 2 x 0.6 m
+
+
+def build(n: int, seed: int = 0) -> tuple[World, SensorConfig, RandomStreams]:
+    """A world of n robots placed at random in an arena scaled to the swarm size."""
+    streams = RandomStreams(seed)
+    arena = ArenaConfig(scale_with_robots=True)
+    robots = RobotsConfig(count=n, placement=RandomPlacement())
+    poses = initial_poses(arena, robots, streams.generator("placement"))
+    physics = PhysicsConfig(dt_s=1.0 / PHYSICS_HZ)
+    world = World(arena, robots, physics, poses, [streams.generator("actuation", i) for i in range(n)])
+    return world, SensorConfig(rate_hz=SENSOR_HZ), streams
+
+
+def sensor_for(world: World, cfg: SensorConfig, streams: RandomStreams, backend: str) -> TofSensor:
+    return TofSensor(cfg, world, [streams.generator("tof", i) for i in range(world.n)], backend=backend)
+
+
+class Driver:
+    """Per-tick work the kernel will do: due sensor reads at 22 Hz (staggered phases) and commands."""
+
+    def __init__(self, world: World, sensor: TofSensor, mode: str, seed: int = 1):
+        self.world, self.sensor, self.mode = world, sensor, mode
+        rng = np.random.default_rng(seed)
+        self.period = 1.0 / SENSOR_HZ
+        self.next_s = rng.uniform(0, self.period, world.n)
+        self.t_s = 0.0
+        self.tof = np.full(world.n, sensor.range_m)
+        self.ctrl = KNOWN_CONTROLLERS["D1"]
+        self.centre = np.array([world.width_m / 2, world.height_m / 2])
+        self.reads = 0
+
+    def tick(self) -> None:
+        w = self.world
+        due = np.flatnonzero(self.next_s <= self.t_s)
+        if due.size:
+            self.tof[due] = self.sensor.read(due)
+            self.next_s[due] += self.period
+            self.reads += due.size
+        if self.mode == "pileup":  # steer every robot at the arena centre
+            p, th = w.positions(), w.headings()
+            err = np.arctan2(self.centre[1] - p[:, 1], self.centre[0] - p[:, 0]) - th
+            err = (err + math.pi) % (2 * math.pi) - math.pi
+            w.set_commands(np.full(w.n, 0.15), 4.0 * err)
+        else:
+            w.set_commands(*self.ctrl.command(self.tof < DETECT_M))
+        w.step()
+        self.t_s += w.dt_s
+
+
+def time_ticks(driver: Driver, ticks: int) -> tuple[float, float]:
+    """(wall, CPU) seconds per tick over ``ticks`` ticks."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(ticks):
+        driver.tick()
+    return (time.perf_counter() - t0) / ticks, (time.process_time() - c0) / ticks
+
+
+def time_bare(world: World, ticks: int) -> float:
+    """Wall seconds per bare pymunk step of the same space (commands held)."""
+    t0 = time.perf_counter()
+    for _ in range(ticks):
+        world.space.step(world.dt_s)
+    return (time.perf_counter() - t0) / ticks
+
+
+def run_case(name: str, n: int, mode: str, sim_s: float, repeats: int, warmup_s: float) -> dict:
+    world, cfg, streams = build(n)
+    numpy_driver = Driver(world, sensor_for(world, cfg, streams, "numpy"), mode)
+    pymunk_driver = Driver(world, sensor_for(world, cfg, streams, "pymunk"), mode)
+    for _ in range(int(warmup_s * PHYSICS_HZ)):
+        numpy_driver.tick()
+    pymunk_driver.t_s, pymunk_driver.next_s = numpy_driver.t_s, numpy_driver.next_s.copy()
+    ticks = max(5, int(sim_s * PHYSICS_HZ))
+    tick_s, cpu_s, bare_s, pym_s = [], [], [], []
+    for _ in range(repeats):  # interleaved so that load from other processes hits all three alike
+        wall, cpu = time_ticks(numpy_driver, ticks)
+        tick_s.append(wall)
+        cpu_s.append(cpu)
+        bare_s.append(time_bare(world, ticks))
+        pym_s.append(time_ticks(pymunk_driver, max(5, ticks // 4))[0])
+    tick, cpu, bare, pym = (statistics.median(x) for x in (tick_s, cpu_s, bare_s, pym_s))
+    return {
+        "case": name,
+        "robots": n,
+        "ticks_per_s": 1.0 / tick,
+        "real_time_factor": world.dt_s / tick,
+        "tick_us": tick * 1e6,
+        "cpu_real_time_factor": world.dt_s / cpu,
+        "bare_step_us": bare * 1e6,
+        "x_bare_step": tick / bare,
+        "pymunk_sensor_tick_us": pym * 1e6,
+        "x_pymunk_sensor": pym / tick,
+        "reads_per_tick": numpy_driver.reads / max(1, numpy_driver.t_s * PHYSICS_HZ),
+        "repeats": repeats,
+        "ticks_per_repeat": ticks,
+    }
+
+
+CASES = [  # name, robots, mode, simulated seconds per repeat (full, quick), warm-up seconds
+    ("8 robots", 8, "drive", (20.0, 4.0), 2.0),
+    ("100 robots", 100, "drive", (10.0, 2.0), 2.0),
+    ("1000 robots", 1000, "drive", (2.0, 0.4), 1.0),
+    ("100-robot pile-up", 100, "pileup", (10.0, 2.0), 30.0),
+]
+#: Real-time factors to reach on a 2-core machine, leaving the kernel room for its own work.
+TARGETS = {"8 robots": 200.0, "100 robots": 50.0, "1000 robots": 1.0}
+
+
+def _fmt(target: float | None) -> str:
+    return "-" if target is None else f"{target:.0f}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="shorter runs, 3 repeats (a smoke test)")
+    ap.add_argument("--json", metavar="PATH", help="also write the results as JSON")
+    ap.add_argument("--repeats", type=int, default=None, help="runs per case (default 5, quick 3)")
+    args = ap.parse_args(argv)
+    repeats = args.repeats or (3 if args.quick else 5)
+    rows = []
+    for name, n, mode, (full_s, quick_s), warm in CASES:
+        rows.append(run_case(name, n, mode, quick_s if args.quick else full_s, repeats, warm))
+        rows[-1]["target_rtf"] = TARGETS.get(name)
+    head = (
+        f"{'case':<20}{'ticks/s':>10}{'x real time':>13}{'(CPU)':>8}{'target':>8}{'tick us':>10}"
+        f"{'bare step us':>14}{'x bare step':>13}{'x pymunk sensor':>17}"
+    )
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        print(
+            f"{r['case']:<20}{r['ticks_per_s']:>10.0f}{r['real_time_factor']:>13.1f}"
+            f"{r['cpu_real_time_factor']:>8.1f}{_fmt(r['target_rtf']):>8}"
+            f"{r['tick_us']:>10.0f}{r['bare_step_us']:>14.1f}{r['x_bare_step']:>13.1f}{r['x_pymunk_sensor']:>17.2f}"
+        )
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(
+        f"median of {repeats} runs; 50 Hz physics, 22 Hz sensing; (CPU) = simulated s per CPU s of this process; "
+        f"python {platform.python_version()}, {platform.machine()}, {os.cpu_count()} CPUs, load {load:.1f} at end"
+    )
+    if args.json:
+        meta = {
+            "python": platform.python_version(),
+            "machine": platform.machine(),
+            "cpus": os.cpu_count(),
+            "load_avg_1min": load,
+            "quick": args.quick,
+            "repeats": repeats,
+        }
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump({"meta": meta, "results": rows}, fh, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
