@@ -241,6 +241,20 @@ def test_quantisation_dropout_and_clipping():
     assert np.mean(x == 0.0) > 0.0  # large negative noise clips at 0
 
 
+def test_read_can_say_which_robot_each_reading_saw():
+    world = world_of([(0.4, 0.7, 0.0), (0.9, 0.7, 0.0), (0.4, 0.3, 0.0)])
+    sensor = sensor_of(world, noise_frac=0.01, dropout_p=0.3)
+    seen = []
+    for _ in range(400):
+        d, hit = sensor.read([0, 2], return_hit=True)
+        assert hit[1] == -1  # robot 2 looks at the wall
+        seen.append((d[0], hit[0]))
+    d0, h0 = np.array(seen).T
+    assert set(h0) == {1, -1}
+    np.testing.assert_array_equal(h0 == -1, d0 == 2.0)  # lost samples read range_m and saw nothing
+    assert np.mean(h0 == -1) == pytest.approx(0.3, abs=0.08)
+
+
 def test_noiseless_read_equals_true_distance_quantised():
     world = random_scene(30, seed=2)
     sensor = sensor_of(world, noise_frac=0.0, quantum_m=0.001)

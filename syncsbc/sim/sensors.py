@@ -88,13 +88,17 @@ class TofSensor:
         self._shape_index = {shape: i for i, shape in enumerate(world.shapes)}
 
     # ------------------------------------------------------------------ public API
-    def read(self, robots: np.ndarray) -> np.ndarray:
-        """Noisy readings, metres, for the distinct robot indices ``robots`` (one sample each)."""
+    def read(self, robots: np.ndarray, return_hit: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """Noisy readings, metres, for the distinct robot indices ``robots`` (one sample each).
+
+        With ``return_hit``, also the robot each reading saw: its index, or -1 for a wall, nothing in
+        range, a lost sample or a reading that came out at ``range_m`` (for robot-only detection).
+        """
         idx = np.asarray(robots, dtype=np.intp).reshape(-1)
-        d, _ = self.true_distances(idx)
+        d, hit = self.true_distances(idx)
         L = self.range_m
         if idx.size == 0:
-            return d
+            return (d, hit) if return_hit else d
         if self._noisy:
             zu = self._draw(idx)
             d = np.maximum(np.where(d < L, d * (1.0 + self._frac * zu[:, 0]), L), 0.0)
@@ -103,6 +107,8 @@ class TofSensor:
         d = np.minimum(d, L)
         if self._dropout > 0:
             d[zu[:, 1] < self._dropout] = L
+        if return_hit:
+            return d, np.where(d < L, hit, -1)
         return d
 
     def true_distances(self, robots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -35,6 +35,8 @@ except ImportError:  # pragma: no cover - depends on the installed pymunk
 COLLISION_SLOP_M = 2e-4
 #: Coulomb friction coefficient of robot-robot and robot-wall contacts (smooth plastic shells).
 FRICTION = 0.3
+#: Ticks by which the drive direction leads the heading: the middle of the next position update.
+DRIVE_LEAD_STEPS = 1.5
 _TWO_PI = 2 * math.pi
 #: Noise draws buffered per robot and component (a speed knob; it does not change the numbers).
 _NOISE_BLOCK = 256
@@ -224,9 +226,9 @@ class World:
     def step(self) -> None:
         """Advance the world by exactly ``physics.dt_s`` seconds under the current commands."""
         v = self._v_cmd
-        # The drive pushes along the heading at mid-step, so an arc is followed to second order in dt
-        # (pushing along the start-of-step heading would spiral outwards).
-        mid = self._state[:, 0] + self._w_cmd * (1.5 * self.dt_s)
+        # pymunk moves bodies with the velocity solved in the previous step, so the velocity solved now
+        # moves the robot during the next step: aim it at the heading half way through that step.
+        mid = self._state[:, 0] + self._w_cmd * (DRIVE_LEAD_STEPS * self.dt_s)
         hx, hy = np.cos(mid), np.sin(mid)
         if self._batch:
             rec, rc, rb = self._records, self._rows_ctrl, self._rows_body
