@@ -44,6 +44,14 @@ class DetectionConfig(Section):
     )
     threshold_m: float = Field(0.6, gt=0, description="Detection threshold th, metres.")
     multiplier: float = Field(2.0, gt=0, description="Factor on threshold_m under the 'authors' rule.")
+    targets: Literal["robots", "anything"] = Field(
+        "robots",
+        description=(
+            "What a close reading must have hit to count: 'robots' (the binary robot-detecting sensor the "
+            "known controllers were evolved with; walls never trigger) or 'anything' (a raw ToF threshold, "
+            "walls trigger too; in the 1.71 m x 1.42 m arena this breaks all nine controllers, see docs/world.md)."
+        ),
+    )
 
     @property
     def effective_m(self) -> float:

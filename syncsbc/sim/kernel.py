@@ -51,6 +51,7 @@ class Simulation:
         self.sensor = TofSensor(sc.sensor, self.world, [self.streams.generator("sensor_noise", i) for i in range(n)])
         self.schedule = BehaviorSchedule(sc.behavior, n)
         self.detect_below_m = sc.behavior.detection.effective_m
+        self.detect_robots_only = sc.behavior.detection.targets == "robots"
 
         self.read_period_s = 1.0 / sc.sensor.rate_hz
         self.control_period_s = 1.0 / sc.control.rate_hz
@@ -126,13 +127,17 @@ class Simulation:
             if reads.any():
                 robots = np.flatnonzero(reads)
                 times = self.next_read_s[robots].copy()
-                d = self.sensor.read(robots)
+                if self.detect_robots_only:
+                    d, hit = self.sensor.read(robots, return_hit=True)
+                    self.detected[robots] = (d < self.detect_below_m) & (hit >= 0)
+                else:
+                    d = self.sensor.read(robots)
+                    self.detected[robots] = d < self.detect_below_m
                 self.recorder.tof(robots, times, d)
                 for listener in self.tof_listeners:
                     listener(robots, times, d)
                 self.tof_m[robots] = d
                 self.tof_time_s[robots] = times
-                self.detected[robots] = d < self.detect_below_m
                 self.next_read_s[robots] += self.read_period_s
 
     def _physics(self, until_s: float, progress: ProgressFn | None):
