@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ..measure.convergence import segments_converged_mask
 from ..measure.metrics import METRIC_NAMES
 from ..scenario import Scenario
 from .result import RunResult, Segment
@@ -84,6 +85,8 @@ class Recorder:
     def result(self, *, wall_time_s: float, world, bands, switches) -> RunResult:
         sc = self.scenario
         metrics = np.array(self._metric_rows, dtype=float).reshape(-1, 2 + len(METRIC_NAMES))
+        # The online flag turns on hold_s late; the file marks every sample from each segment's t_GT on.
+        metrics[:, -1] = segments_converged_mask(metrics[:, 0], [s.as_dict() for s in self.segments])
         robots = np.concatenate(self._robot_blocks) if self._robot_blocks else np.empty((0, 9))
         tof = [(self._tof_t[i, : self._tof_len[i]].copy(), self._tof_d[i, : self._tof_len[i]].copy()) for i in range(self.n)]
         first = self.segments[0]
