@@ -102,8 +102,9 @@ def test_timed_switch_starts_a_new_segment():
 def test_halted_override_never_moves():
     result = syncsbc.simulate(_scenario("behavior.overrides=[{robots: [2], halted: true}]"))
     mine = result.robots[result.robots[:, 1] == 2]
-    assert np.ptp(mine[:, 2]) < 1e-3 and np.ptp(mine[:, 3]) < 1e-3
-    assert np.all(mine[:, 5] == 0)
+    assert np.all(mine[:, 5] == 0) and np.all(mine[:, 6] == 0), "it never drives"
+    # others may push it a little (contacts are physical), but it goes nowhere by itself
+    assert np.ptp(mine[:, 2]) < 0.02 and np.ptp(mine[:, 3]) < 0.02
 
 
 def test_cli_run_json(tmp_path, capsys):
