@@ -140,8 +140,8 @@ def _compare_backends(world, cfg, robots=None):
     ],
 )
 def test_numpy_backend_equals_pymunk_queries_on_random_scenes(n, cfg):
-    """Both the small-swarm (every pair) and the large-swarm (cKDTree) paths match pymunk to 1e-6 m."""
-    assert sensors_mod.KDTREE_MIN_ROBOTS <= 200  # the last three cases take the cKDTree path
+    """Every path (dense, cone, cKDTree, chosen by swarm size) matches pymunk to 1e-6 m."""
+    assert 8 * 8 <= sensors_mod.DENSE_MAX_PAIRS < 60 * 60 and 60 < sensors_mod.KDTREE_MIN_ROBOTS <= 200
     seen = 0
     for seed in range(3):
         hits = _compare_backends(random_scene(n, seed), cfg)
@@ -164,7 +164,14 @@ def _driven_scene(n, seconds, pile):
     return world
 
 
-PATHS = {"every pair": 10**9, "cKDTree": 0}  # values for KDTREE_MIN_ROBOTS
+#: (DENSE_MAX_PAIRS, KDTREE_MIN_ROBOTS) selecting each path of the numpy backend.
+PATHS = {"dense": (10**9, 10**9), "cone": (0, 10**9), "cKDTree": (0, 0)}
+
+
+def use_path(monkeypatch, path):
+    dense, kd = PATHS[path]
+    monkeypatch.setattr(sensors_mod, "DENSE_MAX_PAIRS", dense)
+    monkeypatch.setattr(sensors_mod, "KDTREE_MIN_ROBOTS", kd)
 
 
 @pytest.fixture(scope="module")
@@ -175,7 +182,7 @@ def driven_scenes():
 @pytest.mark.parametrize("path", PATHS)
 @pytest.mark.parametrize("pile", [False, True])
 def test_numpy_backend_equals_pymunk_in_driven_and_jammed_scenes(pile, path, driven_scenes, monkeypatch):
-    monkeypatch.setattr(sensors_mod, "KDTREE_MIN_ROBOTS", PATHS[path])
+    use_path(monkeypatch, path)
     world = driven_scenes[pile]
     sensor = sensor_of(world)
     org = sensor.origins(np.arange(world.n))
@@ -190,16 +197,18 @@ def test_numpy_backend_equals_pymunk_in_driven_and_jammed_scenes(pile, path, dri
         assert (hits >= 0).mean() > 0.8  # in a pile nearly every sensor looks at a neighbour
 
 
+@pytest.mark.parametrize("path", ["cone", "cKDTree"])
 @pytest.mark.parametrize("pile", [False, True])
-def test_pruned_and_exhaustive_paths_agree(pile, driven_scenes, monkeypatch):
+def test_pruned_paths_equal_the_dense_one_exactly(pile, path, driven_scenes, monkeypatch):
+    """Pruning only skips work: every path computes the same numbers for the pairs it keeps."""
     world = driven_scenes[pile]
     idx = np.arange(0, world.n, 2)
-    monkeypatch.setattr(sensors_mod, "KDTREE_MIN_ROBOTS", 0)
+    use_path(monkeypatch, "dense")
+    dense = sensor_of(world).true_distances(idx)
+    use_path(monkeypatch, path)
     pruned = sensor_of(world).true_distances(idx)
-    monkeypatch.setattr(sensors_mod, "KDTREE_MIN_ROBOTS", 10**9)
-    exhaustive = sensor_of(world).true_distances(idx)
-    np.testing.assert_allclose(pruned[0], exhaustive[0], atol=1e-12)
-    np.testing.assert_array_equal(pruned[1], exhaustive[1])
+    np.testing.assert_array_equal(pruned[0], dense[0])
+    np.testing.assert_array_equal(pruned[1], dense[1])
 
 
 def test_pruning_certificate_does_not_stop_at_the_nearest_neighbours(monkeypatch):
@@ -208,7 +217,7 @@ def test_pruning_certificate_does_not_stop_at_the_nearest_neighbours(monkeypatch
     The 6 nearest (the robot itself and a ring behind and beside it) are all out of view, so the
     first stage must not settle on the wall: a farther robot could still be nearer than the wall.
     """
-    monkeypatch.setattr(sensors_mod, "KDTREE_MIN_ROBOTS", 0)
+    use_path(monkeypatch, "cKDTree")
     monkeypatch.setattr(sensors_mod, "KNN", 6)
     sensor_x = W - 0.3  # the wall is 0.3 m ahead
     a = (sensor_x - R, 0.7)

@@ -37,7 +37,9 @@ from scipy.spatial import cKDTree
 from ..scenario.world import SensorConfig
 from .world import World
 
-#: Swarms at least this large prune candidate robots with a cKDTree; smaller ones test every pair.
+#: Up to this many (robot, sensor) pairs in one call, every ray is tested against every robot at once.
+DENSE_MAX_PAIRS = 2048
+#: Swarms at least this large prune candidate robots with a cKDTree; smaller ones cone-test every pair.
 KDTREE_MIN_ROBOTS = 128
 #: Nearest robots tested per sensor in the first pruning stage.
 KNN = 6
@@ -157,8 +159,10 @@ class TofSensor:
         ux, uy = u[: self._nrays], u[self._nrays :]
         with np.errstate(divide="ignore", invalid="ignore"):
             wall = self._wall_distances(org, u)
-            if world.n < KDTREE_MIN_ROBOTS:
+            if world.n * idx.size <= DENSE_MAX_PAIRS:
                 near, who = self._hits(idx, ox, oy, ux, uy, pos[:, 0][:, None], pos[:, 1][:, None])
+            elif world.n < KDTREE_MIN_ROBOTS:
+                near, who = self._hits_cone(idx, ox, oy, head, ux, uy, pos, wall)
             else:
                 near, who = self._hits_pruned(idx, ox, oy, head, ux, uy, pos, wall)
         cap = np.minimum(wall, L)
@@ -207,6 +211,37 @@ class TofSensor:
         k = t.argmin(axis=0)
         near = t[k, cols]
         return near, (k if cand is None else cand[k, cols])
+
+    def _hits_cone(
+        self,
+        idx: np.ndarray,
+        ox: np.ndarray,
+        oy: np.ndarray,
+        head: np.ndarray,
+        ux: np.ndarray,
+        uy: np.ndarray,
+        pos: np.ndarray,
+        wall: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Nearest body hit per sensor: a cone test on every (robot, sensor) pair, then rays.
+
+        Each sensor's nearest robot in the cone is ray-tested first; a hit bounds the answer, and only
+        cone robots whose surface is no farther than that bound (or the wall) are ray-tested after it.
+        In a pile that leaves one or two robots per sensor instead of everything in the cone.
+        """
+        r, m = self.world.radius_m, idx.size
+        cols = np.arange(m)
+        px, py = pos[:, 0], pos[:, 1]
+        dx = px[:, None] - ox  # (n, m)
+        dy = py[:, None] - oy
+        ok = self._in_cone(dx, dy, head[:, 0], head[:, 1])
+        ok[idx, cols] = False  # never the robot itself
+        d2 = np.where(ok, dx * dx + dy * dy, np.inf)
+        j = d2.argmin(axis=0)  # nearest robot in each cone (any robot where the cone is empty)
+        first, _ = self._hits(idx, ox, oy, ux, uy, px[j][None, :], py[j][None, :], j[None, :])
+        bound = np.minimum(first, wall) + r  # no robot centred farther than this can be nearer
+        qj, qi = np.nonzero(d2 <= (bound * bound)[None, :])
+        return self._pair_hits(m, qi, qj, dx[qj, qi], dy[qj, qi], ux, uy)
 
     def _in_cone(self, dx: np.ndarray, dy: np.ndarray, hx: np.ndarray, hy: np.ndarray) -> np.ndarray:
         """Whether a circle at offset (dx, dy) from a sensor heading (hx, hy) can touch its cone: it lies
