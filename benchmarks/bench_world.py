@@ -12,7 +12,10 @@ the bare ``pymunk.Space.step`` (``x bare step``: how much a full tick costs over
 tick with the pymunk segment-query sensor backend (``x pymunk sensor``: > 1 means the numpy backend is
 faster).
 
-    python benchmarks/bench_world.py [--quick] [--json PATH]
+    python benchmarks/bench_world.py [--quick] [--json PATH] [--sensor-paths]
+
+``--sensor-paths`` also times every path of the numpy sensor backend and the pymunk backend on the same
+scenes: the measurement behind the default path choice in ``syncsbc.sim.sensors``.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from syncsbc.scenario.world import ArenaConfig, PhysicsConfig, RandomPlacement, 
 from syncsbc.sim.controllers import KNOWN_CONTROLLERS
 from syncsbc.sim.placement import initial_poses
 from syncsbc.sim.rng import RandomStreams
+from syncsbc.sim import sensors as sensors_mod
 from syncsbc.sim.sensors import TofSensor
 from syncsbc.sim.world import World
 
@@ -146,6 +150,46 @@ CASES = [  # name, robots, mode, simulated seconds per repeat (full, quick), war
 TARGETS = {"8 robots": 200.0, "100 robots": 50.0, "1000 robots": 1.0}
 
 
+#: Module constants (DENSE_MAX_PAIRS, KDTREE_MIN_ROBOTS) forcing each numpy sensor path.
+SENSOR_PATHS = {"dense": (10**9, 10**9), "cone": (0, 10**9), "cKDTree": (0, 0)}
+PATH_CASES = [(8, "drive"), (32, "drive"), (64, "drive"), (100, "drive"), (100, "pileup"), (200, "drive"), (1000, "drive")]
+
+
+def sensor_paths(quick: bool) -> list[dict]:
+    """Microseconds per read of 44 % of the robots, for each numpy path and the pymunk backend.
+
+    Lowest of interleaved repeats (the least disturbed by other processes); the dense and cone paths
+    are skipped above 300 robots, where they grow quadratically.
+    """
+    saved = (sensors_mod.DENSE_MAX_PAIRS, sensors_mod.KDTREE_MIN_ROBOTS)
+    rows = []
+    try:
+        for n, mode in PATH_CASES:
+            world, cfg, streams = build(n)
+            driver = Driver(world, sensor_for(world, cfg, streams, "numpy"), mode)
+            for _ in range(int((30.0 if mode == "pileup" else 2.0) * PHYSICS_HZ)):
+                driver.tick()
+            idx = np.arange(max(1, round(n * SENSOR_HZ / PHYSICS_HZ)))
+            names = [p for p in SENSOR_PATHS if n <= 300 or p == "cKDTree"] + ["pymunk"]
+            best = dict.fromkeys(names, math.inf)
+            number = max(3, (200 if quick else 1000) // n)
+            for _ in range(3 if quick else 7):
+                for name in names:
+                    if name == "pymunk":
+                        sensor = sensor_for(world, cfg, streams, "pymunk")
+                    else:
+                        sensors_mod.DENSE_MAX_PAIRS, sensors_mod.KDTREE_MIN_ROBOTS = SENSOR_PATHS[name]
+                        sensor = sensor_for(world, cfg, streams, "numpy")
+                    t0 = time.perf_counter()
+                    for _ in range(number):
+                        sensor.true_distances(idx)
+                    best[name] = min(best[name], (time.perf_counter() - t0) / number * 1e6)
+            rows.append({"robots": n, "scene": mode, "reads": int(idx.size), "us": best})
+    finally:
+        sensors_mod.DENSE_MAX_PAIRS, sensors_mod.KDTREE_MIN_ROBOTS = saved
+    return rows
+
+
 def _fmt(target: float | None) -> str:
     return "-" if target is None else f"{target:.0f}"
 
@@ -155,6 +199,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="shorter runs, 3 repeats (a smoke test)")
     ap.add_argument("--json", metavar="PATH", help="also write the results as JSON")
     ap.add_argument("--repeats", type=int, default=None, help="runs per case (default 5, quick 3)")
+    ap.add_argument("--sensor-paths", action="store_true", help="also time every sensor path (how the default was chosen)")
     args = ap.parse_args(argv)
     repeats = args.repeats or (3 if args.quick else 5)
     rows = []
@@ -178,6 +223,16 @@ def main(argv: list[str] | None = None) -> int:
         f"median of {repeats} runs; 50 Hz physics, 22 Hz sensing; (CPU) = simulated s per CPU s of this process; "
         f"python {platform.python_version()}, {platform.machine()}, {os.cpu_count()} CPUs, load {load:.1f} at end"
     )
+    paths = sensor_paths(args.quick) if args.sensor_paths else []
+    if paths:
+        names = list(SENSOR_PATHS) + ["pymunk"]
+        print()
+        print(f"{'sensor read, us':<22}" + "".join(f"{n:>10}" for n in names))
+        for p in paths:
+            label = f"{p['robots']} {'pile' if p['scene'] == 'pileup' else 'drive'} ({p['reads']} reads)"
+            print(f"{label:<22}" + "".join(f"{p['us'][n]:>10.0f}" if n in p["us"] else f"{'-':>10}" for n in names))
+        print(f"lowest of interleaved repeats; default: dense up to {sensors_mod.DENSE_MAX_PAIRS} (robot, sensor) "
+              f"pairs, cone below {sensors_mod.KDTREE_MIN_ROBOTS} robots, cKDTree above")
     if args.json:
         meta = {
             "python": platform.python_version(),
@@ -188,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
             "repeats": repeats,
         }
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"meta": meta, "results": rows}, fh, indent=2)
+            json.dump({"meta": meta, "results": rows, "sensor_paths": paths}, fh, indent=2)
     return 0
 
 
