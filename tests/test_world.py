@@ -307,6 +307,20 @@ def test_batch_row_mapping_survives_irregular_layouts_and_extra_bodies(monkeypat
         world.space.add(extra)
 
     np.testing.assert_array_equal(trajectory(add_body), reference)
+
+    def add_mover(world):  # a body of someone else's keeps the velocity it was given
+        mover = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        mover.position = (-5.0, -5.0)
+        mover.velocity = (0.3, -0.1)
+        world.space.add(mover)
+        world.mover = mover
+
+    world = random_world(4, seed=6)
+    add_mover(world)
+    for _ in range(50):
+        world.step()
+    assert tuple(world.mover.velocity) == pytest.approx((0.3, -0.1))
+    assert tuple(world.mover.position) == pytest.approx((-5.0 + 0.3, -5.0 - 0.1))
     assert world_mod._as_index([1, 3, 5]) == slice(1, 6, 2)
     assert isinstance(world_mod._as_index([0, 3, 4]), np.ndarray)
     monkeypatch.setattr(world_mod, "_as_index", lambda rows: np.array(rows, dtype=np.intp))

@@ -189,9 +189,15 @@ class World:
     def _map_rows(self, ids: np.ndarray) -> None:
         """Rows of the batch records holding each robot body and each control body (by body id)."""
         row_of = {int(b): r for r, b in enumerate(ids)}
-        self._rows_body = _as_index([row_of[b.id] for b in self._bodies])
-        self._rows_ctrl = _as_index([row_of[c.id] for c in self._controls])
+        body_rows = [row_of[b.id] for b in self._bodies]
+        ctrl_rows = [row_of[c.id] for c in self._controls]
+        self._rows_body = _as_index(body_rows)
+        self._rows_ctrl = _as_index(ctrl_rows)
+        # Bodies someone else added to the space keep their own velocities too.
+        self._rows_other = np.setdiff1d(np.arange(len(ids)), body_rows + ctrl_rows)
+        self._other_vel = np.zeros((self._rows_other.size, 3))
         self._records = np.zeros((len(ids), self._set_stride))
+        self._n_space_bodies = len(self.space.bodies)
 
     # ------------------------------------------------------------------ commands and stepping
     def set_commands(self, v_mps: np.ndarray, omega_radps: np.ndarray) -> None:
@@ -231,6 +237,8 @@ class World:
         mid = self._state[:, 0] + self._w_cmd * (DRIVE_LEAD_STEPS * self.dt_s)
         hx, hy = np.cos(mid), np.sin(mid)
         if self._batch:
+            if len(self.space.bodies) != self._n_space_bodies:  # someone added or removed a body:
+                self._read_state()  # remap first, a short record buffer would be read past its end
             rec, rc, rb = self._records, self._rows_ctrl, self._rows_body
             cx, cy, cw = self._set_cols
             rec[rc, cx] = v * hx
@@ -239,6 +247,8 @@ class World:
             rec[rb, cx] = self._vel[:, 0]  # robot bodies keep their own velocities
             rec[rb, cy] = self._vel[:, 1]
             rec[rb, cw] = self._omega
+            if self._rows_other.size:
+                rec[self._rows_other[:, None], list(self._set_cols)] = self._other_vel
             self._set_buf.set_float_buf(rec.reshape(-1))
             _batch.set_space_bodies(self.space, self._fields_set, self._set_buf)
         else:
@@ -261,6 +271,8 @@ class World:
                 self._ids_bytes = ids
             flat = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, self._get_stride)
             state = np.array(flat[self._rows_body][:, self._get_cols])  # a copy: the buffer is reused
+            if self._rows_other.size:
+                self._other_vel = flat[self._rows_other][:, self._get_cols][:, 3:6]
         else:
             state = np.array(
                 [(b.angle, *b.position, *b.velocity, b.angular_velocity) for b in self._bodies], dtype=float
