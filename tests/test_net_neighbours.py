@@ -30,7 +30,7 @@ def test_cache_equals_brute_force_while_robots_move_in_place(n, r, steps, seed):
         nb.refresh()
         for s in range(n):
             recv, d2 = nb.of(s)
-            assert recv == brute(pos, s, r)
+            assert list(recv) == brute(pos, s, r)
             assert d2 == [float(squared_distances(pos, s)[j]) for j in recv]
 
 
@@ -41,7 +41,7 @@ def test_per_robot_reach_and_graph_agree_with_the_same_test():
     nb = Neighbourhoods(lambda: pos, (radii**2).tolist())
     nb.refresh()
     for s in range(40):
-        assert nb.of(s)[0] == brute(pos, s, radii[s])
+        assert list(nb.of(s)[0]) == brute(pos, s, radii[s])
     g = radius_graph(pos, radii)
     mutual = {(i, j) for i in range(40) for j in range(i + 1, 40) if j in brute(pos, i, radii[i]) and i in brute(pos, j, radii[j])}
     assert set(g.edges) == mutual

@@ -62,12 +62,16 @@ _CODE_RANK = {code: rank for rank, code in enumerate(_CODE_ORDER)}
 
 
 class _Arrival(Event):
-    """Copies of one message due at one instant: a bare event with the medium's callback."""
+    """Copies of one message due at one instant: a bare event with the medium's callback.
 
-    def __init__(self, env: simpy.Environment, callback: Callable, payload: tuple):
+    All arrivals share one callbacks list: SimPy only swaps an event's ``callbacks`` attribute for None
+    when it fires and never mutates the list, and nothing else ever sees these events.
+    """
+
+    def __init__(self, env: simpy.Environment, callbacks: list, payload: tuple):
         # Event.__init__ inlined, as simpy.Timeout does, because there is one of these per delivery.
         self.env = env
-        self.callbacks = [callback]
+        self.callbacks = callbacks
         self._value = None
         self._ok = True
         self.payload = payload
@@ -128,6 +132,11 @@ class Medium:
         self._link_faults = self.faults.has_link_faults
         self._link = self.faults.link_state(-math.inf)
         self._nbrs = Neighbourhoods(positions, self._reach2)
+        self._callbacks = [self._arrive]
+        self._pool: list[_Arrival] = []  # fired arrivals, reused by _schedule_transmission
+        self._draw = self.latency.draw
+        #: lean broadcasts schedule one arrival per transmission directly
+        self._lean_tx = not self.latency.per_copy and self._dup is None
         plain = self._mode == "send" and self.collisions is None and self.queues is None
         #: broadcasts need only the loss check when the sender is up and no link fault holds
         self._lean = plain and not self._occlude_robots and self._walls is None
@@ -164,25 +173,26 @@ class Medium:
         nbytes = message.size_bytes()
         journal = self.journal
         mid = journal.send(now, sender, message.kind, nbytes)
-        self._nbrs.refresh()
-        recv, d2 = self._nbrs.of(sender)
+        recv, d2 = self._nbrs.now(sender)
         if not recv:
             return mid
         state = self._link_state(now) if self._link_faults else None
         if self._lean and (state is None or state.quiet) and not self._crashed[sender]:
             # Nothing but loss can stop a copy at send time.
-            dists = [q**0.5 for q in d2] if self.loss.needs_distance else None
-            recv, lost = self.loss.split(sender, recv, dists)
+            recv, lost = self.loss.split(sender, recv, [q**0.5 for q in d2] if self.loss.needs_distance else None)
             if lost:
                 journal.record(now, LOSS, mid, tuple(lost))
                 if not recv:
                     return mid
-            self._schedule(now, mid, message, sender, recv, None, now)
+            if self._lean_tx:
+                self._schedule_transmission(now, mid, message, sender, recv if lost == [] else tuple(recv), None, now)
+            else:
+                self._schedule(now, mid, message, sender, recv, None, now)
             return mid
         return self._broadcast_checked(now, mid, message, nbytes, sender, recv, d2, state)
 
     def _broadcast_checked(
-        self, now: float, mid: int, message: Message, nbytes: int, sender: int, recv: list[int], d2: list[float],
+        self, now: float, mid: int, message: Message, nbytes: int, sender: int, recv: Sequence[int], d2: list[float],
         state: LinkState | None,
     ) -> int:
         """``broadcast`` with every send-time check (faults, capacity, occlusion, deferred verdicts)."""
@@ -220,7 +230,7 @@ class Medium:
         return mid
 
     def _send_verdicts(
-        self, pos: np.ndarray, d2: list[float], sender: int, recv: list[int], state: LinkState | None
+        self, pos: np.ndarray, d2: list[float], sender: int, recv: Sequence[int], state: LinkState | None
     ) -> list[int]:
         """Per-copy send-time verdicts: 0 (passes) or the drop code, in the documented order."""
         verdict = [0] * len(recv)
@@ -254,30 +264,46 @@ class Medium:
             d = math.nextafter(d, math.inf)
         return d, now + d
 
+    def _schedule_transmission(
+        self, now: float, mid: int, message: Message, sender: int, recv: tuple[int, ...], verdict: list[int] | None,
+        tx_end: float,
+    ) -> float:
+        """Schedule one arrival of every copy (latency per transmission); returns its time."""
+        t = tx_end + self._draw()
+        if self._fifo:
+            last = self._last_tx[sender]
+            if t < last:
+                t = last
+        delay = t - now
+        if now + delay < t or delay < 0.0:
+            delay, t = self._at(now, t)
+        else:
+            t = now + delay
+        if self._fifo:
+            self._last_tx[sender] = t
+        env = self.env
+        payload = (mid, message, sender, recv, verdict, False, now, tx_end)
+        pool = self._pool
+        if pool:
+            event = pool.pop()
+            event.callbacks = self._callbacks
+            event.payload = payload
+        else:
+            event = _Arrival(env, self._callbacks, payload)
+        env.schedule(event, NORMAL, delay)
+        return t
+
     def _schedule(
-        self, now: float, mid: int, message: Message, sender: int, recv: list[int], verdict: list[int] | None,
+        self, now: float, mid: int, message: Message, sender: int, recv: Sequence[int], verdict: list[int] | None,
         tx_end: float,
     ) -> None:
         """Schedule arrivals: one event per message (latency per transmission) or one per copy, then
         duplicates. ``verdict`` holds deferred send-time verdicts (None: every copy passed)."""
         env, latency, fifo, at = self.env, self.latency, self._fifo, self._at
-        callback = self._arrive
+        callbacks = self._callbacks
         passed = recv if verdict is None else [j for j, v in zip(recv, verdict) if not v]
         if not latency.per_copy:
-            t = tx_end + latency.delay(sender, -1)
-            if fifo:
-                last = self._last_tx[sender]
-                if t < last:
-                    t = last
-            delay = t - now
-            if now + delay < t or delay < 0.0:
-                delay, t = at(now, t)
-            else:
-                t = now + delay
-            if fifo:
-                self._last_tx[sender] = t
-            payload = (mid, message, sender, tuple(recv), verdict, False, now, tx_end)
-            env.schedule(_Arrival(env, callback, payload), NORMAL, delay)
+            t = self._schedule_transmission(now, mid, message, sender, tuple(recv), verdict, tx_end)
             first = dict.fromkeys(passed, t) if self._dup is not None else None
         else:
             schedule, last_link, base = env.schedule, self._last_link, sender * self.n_robots
@@ -297,7 +323,7 @@ class Medium:
                 if fifo:
                     last_link[base + j] = t
                 v = None if verdict is None or not verdict[k] else (verdict[k],)
-                schedule(_Arrival(env, callback, (mid, message, sender, (j,), v, False, now, tx_end)), NORMAL, delay)
+                schedule(_Arrival(env, callbacks, (mid, message, sender, (j,), v, False, now, tx_end)), NORMAL, delay)
                 if first is not None and v is None:
                     first[j] = t
         if first:
@@ -306,12 +332,14 @@ class Medium:
                 if u < p:
                     delay, _ = at(now, max(t_first, tx_end + latency.delay(sender, j)))
                     payload = (mid, message, sender, (j,), None, True, now, tx_end)
-                    env.schedule(_Arrival(env, callback, payload), NORMAL, delay)
+                    env.schedule(_Arrival(env, callbacks, payload), NORMAL, delay)
 
     # ----------------------------------------------------------------- delivering
 
     def _arrive(self, event: _Arrival) -> None:
         mid, message, sender, recv, verdict, dup, t_send, tx_end = event.payload
+        # SimPy is done with a fired event once its callbacks ran; reuse it for a later arrival.
+        self._pool.append(event)
         now = self.env.now
         if verdict is None and self._simple_arrival and self._n_crashed == 0:
             if not self._link_faults or not self._link_state(now).radio_off:

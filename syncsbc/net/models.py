@@ -8,7 +8,7 @@ for loss decisions, ``net.link`` (indexed by sender and receiver) for per-link b
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -30,9 +30,11 @@ from .draws import Draws
 
 
 class Latency:
-    """A delay model. ``delay(sender, receiver)`` is one draw, seconds; ``per_copy``: draw per receiver."""
+    """A delay model. ``delay(sender, receiver)`` is one draw, seconds; ``per_copy``: draw per receiver.
+    ``draw``: a zero-argument ``delay`` for models that do not depend on the link (None for those that do)."""
 
     per_copy: bool = False
+    draw: Callable[[], float] | None = None
 
     def __init__(self, support_s: tuple[float, float]):
         self.support_s = support_s  #: smallest and largest possible delay, seconds
@@ -48,8 +50,9 @@ class Latency:
 class FixedLatency(Latency):
     def __init__(self, delay_s: float, per_copy: bool):
         super().__init__((delay_s, delay_s))
-        self._delay = float(delay_s)
+        self._delay = d = float(delay_s)
         self.per_copy = per_copy
+        self.draw = lambda: d
 
     def delay(self, sender: int, receiver: int) -> float:
         return self._delay
@@ -63,7 +66,7 @@ class DrawnLatency(Latency):
 
     def __init__(self, draws: Draws, support_s: tuple[float, float], per_copy: bool):
         super().__init__(support_s)
-        self._next = draws.next
+        self._next = self.draw = draws.next
         self._take = draws.take
         self.per_copy = per_copy
 
@@ -131,8 +134,9 @@ class Loss:
     needs_distance = False  #: whether ``dists_m`` must hold the sender-receiver distances, metres
 
     def split(
-        self, sender: int, receivers: list[int], dists_m: Sequence[float] | None
-    ) -> tuple[list[int], list[int]]:
+        self, sender: int, receivers: Sequence[int], dists_m: Sequence[float] | None
+    ) -> tuple[Sequence[int], list[int]]:
+        """(kept, lost); ``kept`` may be ``receivers`` itself when nothing is lost."""
         raise NotImplementedError
 
 

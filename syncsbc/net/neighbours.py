@@ -4,7 +4,8 @@ Two caches make this cheap (a Verlet list, as in molecular dynamics):
 
 - Candidate lists: for each sender, the robots within its reach plus a skin, computed from reference
   positions. While no robot has moved more than half the skin since then, every robot within reach
-  now is on that list, so only the list needs checking; when one has, the lists are rebuilt.
+  now is on that list, so only the list needs checking; when one may have (a coordinate moved more
+  than half the skin over sqrt 2), the lists are rebuilt.
 - Positions: the kernel's array is read at every call, and the work above is redone only when its
   bytes differ from the last call's (positions change once per physics tick; not at all in a static
   scene).
@@ -33,13 +34,13 @@ class Neighbourhoods:
         self._positions = positions
         self._reach2 = list(reach2_m2)
         self._outer_m = max((r**0.5 for r in self._reach2), default=0.0) + skin_m
-        self._half_skin2 = (skin_m / 2) ** 2
+        self._half_skin_axis = skin_m / 2 / 2**0.5
         self._key: bytes | None = None
         self._ref: np.ndarray | None = None  # positions the candidate lists were computed from
         self._cand: list[list[int]] = []
         self._xs: list[float] = []
         self._ys: list[float] = []
-        self._found: dict[int, tuple[list[int], list[float]]] = {}
+        self._found: dict[int, tuple[tuple[int, ...], list[float]]] = {}
         self.pos: np.ndarray = np.empty((0, 2))  #: the positions of the last refresh, metres
 
     def refresh(self) -> np.ndarray:
@@ -47,23 +48,30 @@ class Neighbourhoods:
         pos = self._positions()
         key = pos.tobytes()
         if key != self._key:
-            self._key = key
-            self.pos = pos
-            self._found.clear()
-            self._xs = pos[:, 0].tolist()
-            self._ys = pos[:, 1].tolist()
-            ref = self._ref
-            if ref is None or ref.shape != pos.shape:
-                self._rebase(pos)
-            else:
-                moved = pos - ref
-                if float((moved[:, 0] * moved[:, 0] + moved[:, 1] * moved[:, 1]).max()) > self._half_skin2:
-                    self._rebase(pos)
+            self._changed(pos, key)
         return pos
+
+    def _changed(self, pos: np.ndarray, key: bytes) -> None:
+        self._key = key
+        self.pos = pos
+        self._found.clear()
+        flat = pos.ravel().tolist()
+        self._xs, self._ys = flat[0::2], flat[1::2]
+        ref = self._ref
+        if ref is None or ref.shape != pos.shape:
+            self._rebase(pos)
+            return
+        # No coordinate moved more than half the skin over sqrt(2): no robot moved more than half the skin.
+        buf = self._buf
+        np.subtract(pos, ref, out=buf)
+        np.abs(buf, out=buf)
+        if float(buf.max()) > self._half_skin_axis:
+            self._rebase(pos)
 
     def _rebase(self, pos: np.ndarray) -> None:
         """Candidate lists of every robot from one KD-tree query at ``pos``."""
         self._ref = np.array(pos, dtype=float, copy=True)
+        self._buf = np.empty_like(self._ref)
         n = len(pos)
         pairs, _ = radius_pairs(self._ref, self._outer_m)
         src = np.concatenate([pairs[:, 0], pairs[:, 1]])
@@ -73,8 +81,17 @@ class Neighbourhoods:
         cuts = np.searchsorted(src, np.arange(1, n))
         self._cand = [part.tolist() for part in np.split(dst, cuts)]
 
-    def of(self, sender: int) -> tuple[list[int], list[float]]:
-        """Receivers of ``sender`` and their squared distances."""
+    def now(self, sender: int) -> tuple[tuple[int, ...], list[float]]:
+        """``refresh()`` then ``of(sender)``: the receivers of ``sender`` at the current positions."""
+        pos = self._positions()
+        key = pos.tobytes()
+        if key != self._key:
+            self._changed(pos, key)
+        found = self._found.get(sender)
+        return found if found is not None else self.of(sender)
+
+    def of(self, sender: int) -> tuple[tuple[int, ...], list[float]]:
+        """Receivers of ``sender`` (ascending) and their squared distances."""
         found = self._found.get(sender)
         if found is not None:
             return found
@@ -90,7 +107,7 @@ class Neighbourhoods:
             if q <= reach2:
                 recv.append(j)
                 dist2.append(q)
-        found = self._found[sender] = (recv, dist2)
+        found = self._found[sender] = (tuple(recv), dist2)
         return found
 
     def d2(self, a: int, b: int) -> float:
