@@ -88,3 +88,16 @@ def test_rate_series_and_latencies_agree_with_the_summary():
     assert series["delivered"].sum() * 0.5 == s["delivered"]
     lat = delivery_latencies(run.journal)
     assert len(lat) == s["delivered"] and np.median(lat) == pytest.approx(s["latency_s"]["p50"])
+
+
+def test_kinds_that_need_quoting_round_trip(tmp_path):
+    import csv
+
+    journal = MessageJournal()
+    mid = journal.send(0.5, 3, 'odd, "quoted" kind', 20)
+    journal.record(0.75, 1, mid, (1, 2))
+    path = journal.write_csv(tmp_path / "m.csv")
+    rows = list(csv.reader(path.open()))
+    assert rows[1][3] == rows[2][3] == 'odd, "quoted" kind' and len(rows) == 4
+    assert MessageJournal.read_csv(path).write_csv(tmp_path / "n.csv").read_bytes() == path.read_bytes()
+    assert [r[7] for r in rows[2:]] == ["0.25", "0.25"]

@@ -116,15 +116,26 @@ class MessageJournal:
     # ----------------------------------------------------------------- files
 
     def write_csv(self, path: str | Path) -> Path:
-        """Write ``messages.csv`` (header + one line per row); returns the path."""
+        """Write ``messages.csv`` (header + one line per row, as ``rows()``); returns the path."""
         path = Path(path)
+        msgs = self.messages
+        kinds: dict[str, str] = {}
         with path.open("w", newline="", encoding="utf-8") as fh:
-            out = csv.writer(fh, lineterminator="\n")
-            out.writerow(COLUMNS)
-            out.writerows(
-                (repr(t), ev, mid, kind, s, "" if r is None else r, b, "" if lat is None else repr(lat), why or "", d)
-                for t, ev, mid, kind, s, r, b, lat, why, d in self.rows()
-            )
+            write = fh.write
+            write(",".join(COLUMNS) + "\n")
+            for t, code, mid, receivers, dup in self.entries:
+                t0, sender, kind, nbytes = msgs[mid]
+                k = kinds.get(kind)
+                if k is None:
+                    k = kinds[kind] = _csv_field(kind)
+                if code == SEND:
+                    write(f"{t!r},send,{mid},{k},{sender},,{nbytes},,,0\n")
+                    continue
+                if code == DELIVER:
+                    head, tail = f"{t!r},deliver,{mid},{k},{sender},", f",{nbytes},{t - t0!r},,{int(dup)}\n"
+                else:
+                    head, tail = f"{t!r},drop,{mid},{k},{sender},", f",{nbytes},,{REASONS[code - 2]},{int(dup)}\n"
+                write("".join([f"{head}{r}{tail}" for r in receivers]))
         return path
 
     @classmethod
@@ -147,3 +158,10 @@ class MessageJournal:
                     code = codes[ev if ev == "deliver" else f"drop:{reason}"]
                     journal.record(float(t), code, int(mid), (int(receiver),), dup == "1")
         return journal
+
+
+def _csv_field(text: str) -> str:
+    """``text`` as one CSV field, quoted the way ``csv.writer`` quotes (only when it must be)."""
+    if any(c in text for c in ',"\r\n'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
