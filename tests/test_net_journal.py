@@ -101,3 +101,21 @@ def test_kinds_that_need_quoting_round_trip(tmp_path):
     assert rows[1][3] == rows[2][3] == 'odd, "quoted" kind' and len(rows) == 4
     assert MessageJournal.read_csv(path).write_csv(tmp_path / "n.csv").read_bytes() == path.read_bytes()
     assert [r[7] for r in rows[2:]] == ["0.25", "0.25"]
+
+
+def test_statistics_per_message_kind():
+    journal = MessageJournal()
+    a = journal.send(0.0, 0, "gossip", 10)
+    b = journal.send(0.1, 1, "ibs", 30)
+    c = journal.send(0.2, 0, "gossip", 10)
+    journal.record(0.05, 1, a, (1, 2))
+    journal.record(0.1, 2 + 1, b, (0,))  # dropped: loss
+    journal.record(0.4, 1, c, (2,))
+    s = summarize(journal, 1.0, 3)
+    assert list(s["by_kind"]) == ["gossip", "ibs"]
+    g, i = s["by_kind"]["gossip"], s["by_kind"]["ibs"]
+    assert (g["sent"], g["delivered"], g["bytes"]["sent"], g["dropped_total"]) == (2, 3, 20, 0)
+    assert (i["sent"], i["delivered"], i["dropped"]["loss"]) == (1, 0, 1)
+    assert i["latency_s"] is None and g["latency_s"]["max"] == pytest.approx(0.2)
+    assert delivery_latencies(journal, "gossip").tolist() == pytest.approx([0.05, 0.05, 0.2])
+    assert delivery_latencies(journal, "nothing").size == 0

@@ -62,8 +62,11 @@ def summarize(journal: MessageJournal, duration_s: float, n_robots: int) -> dict
     cols = journal.columns()
     everything = np.ones(len(cols["code"]), dtype=bool)
     out = _block(cols, everything, duration_s, n_robots)
-    kinds = sorted(set(cols["kind"].tolist()))
-    out["by_kind"] = {k: _block(cols, cols["kind"] == k, duration_s, n_robots) for k in kinds}
+    names = cols["kind_names"]
+    out["by_kind"] = {
+        names[c]: _block(cols, cols["kind_code"] == c, duration_s, n_robots)
+        for c in sorted(range(len(names)), key=names.__getitem__)
+    }
     return out
 
 
@@ -91,5 +94,6 @@ def delivery_latencies(journal: MessageJournal, kind: str | None = None) -> np.n
     cols = journal.columns()
     sel = ~cols["dup"] & (cols["code"] == DELIVER)
     if kind is not None:
-        sel &= cols["kind"] == kind
+        names = cols["kind_names"]
+        sel &= cols["kind_code"] == (names.index(kind) if kind in names else -1)
     return cols["latency_s"][sel]

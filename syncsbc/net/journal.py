@@ -21,6 +21,7 @@ Floats are written with ``repr``, so a journal and its file are byte-identical a
 from __future__ import annotations
 
 import csv
+from itertools import chain
 from pathlib import Path
 from typing import Iterator
 
@@ -76,28 +77,28 @@ class MessageJournal:
             for r in receivers:
                 yield (t, event, mid, kind, sender, r, nbytes, latency, reason, int(dup))
 
-    def columns(self) -> dict[str, np.ndarray]:
+    def columns(self) -> dict:
         """The rows as numpy arrays: t_s, code, msg_id, sender, receiver (-1 on sends), bytes, latency_s (NaN
-        unless delivered), dup; plus kinds (per row, object) for grouping. Cached until the next record."""
+        unless delivered), dup, kind_code (index into ``kind_names``, a tuple of the message kinds in order
+        of first use). Cached until the next record."""
         if self._columns is not None and self._columns[0] == len(self.entries):
             return self._columns[1]
-        n = len(self)
-        t = np.empty(n)
-        code = np.empty(n, dtype=np.int8)
-        mid = np.empty(n, dtype=np.int64)
-        receiver = np.empty(n, dtype=np.int64)
-        dup = np.empty(n, dtype=bool)
-        k = 0
-        for et, ec, em, er, ed in self.entries:
-            m = len(er) if ec != SEND else 1
-            t[k : k + m], code[k : k + m], mid[k : k + m], dup[k : k + m] = et, ec, em, ed
-            receiver[k : k + m] = er if ec != SEND else -1
-            k += m
+        entries = self.entries
+        m = len(entries)
+        size = np.fromiter((len(e[3]) if e[1] != SEND else 1 for e in entries), np.int64, m)
+        t = np.repeat(np.fromiter((e[0] for e in entries), float, m), size)
+        code = np.repeat(np.fromiter((e[1] for e in entries), np.int8, m), size)
+        mid = np.repeat(np.fromiter((e[2] for e in entries), np.int64, m), size)
+        dup = np.repeat(np.fromiter((e[4] for e in entries), bool, m), size)
+        receiver = np.fromiter(
+            chain.from_iterable(e[3] if e[1] != SEND else (-1,) for e in entries), np.int64, int(size.sum())
+        )
         msgs = self.messages
         t_send = np.array([m[0] for m in msgs], dtype=float)
         sender = np.array([m[1] for m in msgs], dtype=np.int64)
         nbytes = np.array([m[3] for m in msgs], dtype=np.int64)
-        kinds = np.array([m[2] for m in msgs], dtype=object)
+        names: dict[str, int] = {}
+        kind = np.fromiter((names.setdefault(m[2], len(names)) for m in msgs), np.int64, len(msgs))
         latency = np.where(code == DELIVER, t - t_send[mid], np.nan)
         columns = {
             "t_s": t,
@@ -108,7 +109,8 @@ class MessageJournal:
             "bytes": nbytes[mid],
             "latency_s": latency,
             "dup": dup,
-            "kind": kinds[mid],
+            "kind_code": kind[mid],
+            "kind_names": tuple(names),
         }
         self._columns = (len(self.entries), columns)
         return columns
