@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import tempfile
 import time
 from dataclasses import dataclass
 from typing import ClassVar
@@ -165,10 +166,14 @@ def main() -> None:
             med.append(nm / tm)
             ratios.append((nm / tm) / (nb / tb))
             summary = summarize(journal, case.sim_s, case.n)
-        t0 = time.thread_time()
         rows = len(journal)
-        journal.columns()
-        cols_s = time.thread_time() - t0
+        t0 = time.thread_time()
+        summarize(journal, case.sim_s, case.n)
+        summary_s = time.thread_time() - t0
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.thread_time()
+            journal.write_csv(f"{tmp}/messages.csv")
+            csv_s = time.thread_time() - t0
         row = {
             "case": case.name,
             "robots": case.n,
@@ -181,13 +186,15 @@ def main() -> None:
             "ratio_min": min(ratios),
             "ratio_max": max(ratios),
             "medium_cpu_s": summary["delivered"] / statistics.median(med),
-            "journal_columns_s": cols_s,
+            "summary_s": summary_s,
+            "csv_s": csv_s,
         }
         results.append(row)
         print(
             f"{case.name:46s} delivered {row['delivered']:>8d}  bare {row['bare_per_s']:>9.0f}/s  "
             f"medium {row['medium_per_s']:>9.0f}/s  ratio {row['ratio']:.2f} "
-            f"[{row['ratio_min']:.2f}-{row['ratio_max']:.2f}]  medium cpu {row['medium_cpu_s']:.2f} s",
+            f"[{row['ratio_min']:.2f}-{row['ratio_max']:.2f}]  medium cpu {row['medium_cpu_s']:.2f} s  "
+            f"summary {summary_s:.2f} s  csv {csv_s:.2f} s",
             flush=True,
         )
     if args.json:

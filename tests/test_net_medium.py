@@ -263,3 +263,12 @@ def test_hearing_graph_follows_asymmetric_ranges_and_drops_silent_robots():
     run.medium.set_crashed(1, True)
     assert set(run.medium.hearing().edges) == {(0, 2)}
     assert isinstance(run.medium.graph(), nx.Graph)
+
+
+@pytest.mark.parametrize("per", ["transmission", "copy"])
+def test_fired_arrival_events_are_reused_not_accumulated(per):
+    """Memory stays bounded by the copies in flight at once, however long the run."""
+    cfg = net(radius_m=1.0, latency={"model": "uniform", "low_s": 0.0, "high_s": 0.02, "per": per}, duplicate_p=0.2)
+    run = run_scripted(cfg, LINE, [(0.01 * k, k % 3) for k in range(3000)], duration_s=40)
+    assert len(run.deliveries) > 5000
+    assert len(run.medium._pool) <= 3 * 2 * 3  # at most ~3 messages in flight, 2 copies each, duplicates

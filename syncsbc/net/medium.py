@@ -133,7 +133,7 @@ class Medium:
         self._link = self.faults.link_state(-math.inf)
         self._nbrs = Neighbourhoods(positions, self._reach2)
         self._callbacks = [self._arrive]
-        self._pool: list[_Arrival] = []  # fired arrivals, reused by _schedule_transmission
+        self._pool: list[_Arrival] = []  # fired arrivals, reused by _event
         self._draw = self.latency.draw
         #: lean broadcasts schedule one arrival per transmission directly
         self._lean_tx = not self.latency.per_copy and self._dup is None
@@ -281,17 +281,18 @@ class Medium:
             t = now + delay
         if self._fifo:
             self._last_tx[sender] = t
-        env = self.env
-        payload = (mid, message, sender, recv, verdict, False, now, tx_end)
+        self.env.schedule(self._event((mid, message, sender, recv, verdict, False, now, tx_end)), NORMAL, delay)
+        return t
+
+    def _event(self, payload: tuple) -> _Arrival:
+        """An arrival event carrying ``payload``: a fired one reused, or a new one."""
         pool = self._pool
         if pool:
             event = pool.pop()
             event.callbacks = self._callbacks
             event.payload = payload
-        else:
-            event = _Arrival(env, self._callbacks, payload)
-        env.schedule(event, NORMAL, delay)
-        return t
+            return event
+        return _Arrival(self.env, self._callbacks, payload)
 
     def _schedule(
         self, now: float, mid: int, message: Message, sender: int, recv: Sequence[int], verdict: list[int] | None,
@@ -299,8 +300,7 @@ class Medium:
     ) -> None:
         """Schedule arrivals: one event per message (latency per transmission) or one per copy, then
         duplicates. ``verdict`` holds deferred send-time verdicts (None: every copy passed)."""
-        env, latency, fifo, at = self.env, self.latency, self._fifo, self._at
-        callbacks = self._callbacks
+        env, latency, fifo, at, event = self.env, self.latency, self._fifo, self._at, self._event
         passed = recv if verdict is None else [j for j, v in zip(recv, verdict) if not v]
         if not latency.per_copy:
             t = self._schedule_transmission(now, mid, message, sender, tuple(recv), verdict, tx_end)
@@ -323,7 +323,7 @@ class Medium:
                 if fifo:
                     last_link[base + j] = t
                 v = None if verdict is None or not verdict[k] else (verdict[k],)
-                schedule(_Arrival(env, callbacks, (mid, message, sender, (j,), v, False, now, tx_end)), NORMAL, delay)
+                schedule(event((mid, message, sender, (j,), v, False, now, tx_end)), NORMAL, delay)
                 if first is not None and v is None:
                     first[j] = t
         if first:
@@ -332,7 +332,7 @@ class Medium:
                 if u < p:
                     delay, _ = at(now, max(t_first, tx_end + latency.delay(sender, j)))
                     payload = (mid, message, sender, (j,), None, True, now, tx_end)
-                    env.schedule(_Arrival(env, callbacks, payload), NORMAL, delay)
+                    env.schedule(self._event(payload), NORMAL, delay)
 
     # ----------------------------------------------------------------- delivering
 
