@@ -3,6 +3,7 @@ human-annotated stabilization times, and report each run's t_GT under the fitted
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import typer
@@ -76,6 +77,8 @@ def register(app: typer.Typer) -> None:
             base=None if base == "none" else load_bands(base),
             runs=names,
         )
+        if annotations is not None:
+            bands = replace(bands, fit={**bands.fit, "annotations": str(annotations)})
         out.parent.mkdir(parents=True, exist_ok=True)
         bands.save(out)
 

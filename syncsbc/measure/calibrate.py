@@ -5,7 +5,8 @@ are none) with its metric samples. Two fits:
 
 - **tail** (no annotations): per behavior, pool the stabilized tail (the last ``tail_frac`` of each
   episode) and take the central ``coverage`` quantile range of each metric, padded on both sides by
-  ``margin`` times the larger of its width and its median (so a nearly constant tail still gets room). A side is kept only if it rejects at least ``min_reject`` of the other
+  ``margin`` times the largest of its width, its median and a tenth of the metric's typical magnitude
+  (90th percentile over all samples of all episodes), so a tail near 0 still gets room. A side is kept only if it rejects at least ``min_reject`` of the other
   behaviors' tail samples (it tells this behavior apart); otherwise it is left open. The hold time is
   given (default 5 s).
 - **annotations** (a CSV ``run,stabilized_s`` of human-annotated stabilization times): start from the
@@ -42,7 +43,7 @@ HOLD_GRID_S = (0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 8.0, 10.0, 15.0, 20.0)
 EDGE_QUANTILES = (0.0, 0.01, 0.02, 0.05, 0.1, 0.2)
 EDGE_MARGINS = (0.0, 0.1, 0.25, 0.5, 1.0)
 #: Smallest drop of the mean |t_GT - annotation| that justifies changing a band edge or the hold, seconds.
-MIN_GAIN_S = 0.05
+MIN_GAIN_S = 0.25
 
 
 @dataclass
@@ -149,11 +150,11 @@ def attach_annotations(episodes: list[Episode], rows: Sequence[tuple[str, float]
 # ------------------------------------------------------------------ tail fit
 
 
-def _quantile_band(x: np.ndarray, coverage: float, margin: float) -> tuple[float, float]:
-    """Central ``coverage`` quantile range, padded by margin x max(its width, |median|) on each side."""
+def _quantile_band(x: np.ndarray, coverage: float, margin: float, scale: float) -> tuple[float, float]:
+    """Central ``coverage`` quantile range, padded on each side by margin x max(its width, |median|, scale/10)."""
     q = (1.0 - coverage) / 2.0
     lo, med, hi = np.quantile(x, [q, 0.5, 1.0 - q])
-    pad = margin * max(hi - lo, abs(med), 1e-12)
+    pad = margin * max(hi - lo, abs(med), 0.1 * scale, 1e-12)
     return float(lo - pad), float(hi + pad)
 
 
@@ -177,6 +178,8 @@ def fit_tail_bands(
     for b in sorted({e.behavior for e in episodes}):
         eps = [e for e in episodes if e.behavior == b]
         tails[b] = {m: np.concatenate([e.value(m)[e.tail(tail_frac)] for e in eps]) for m in metrics}
+    # A metric's typical magnitude over everything seen (transients included): the 90th percentile.
+    scale = {m: float(np.nanquantile(np.concatenate([e.value(m) for e in episodes]), 0.9)) for m in metrics}
     out = {}
     for b, own in tails.items():
         others = {m: np.concatenate([tails[o][m] for o in tails if o != b] or [np.zeros(0)]) for m in metrics}
@@ -186,7 +189,7 @@ def fit_tail_bands(
             x = own[m][np.isfinite(own[m])]
             if not len(x):
                 continue
-            lo, hi = _quantile_band(x, coverage, margin)
+            lo, hi = _quantile_band(x, coverage, margin, scale[m])
             if lo <= 0:  # every fitted value is >= 0 (signed metrics by magnitude): such an edge rejects nothing
                 lo = -math.inf
             neg = others[m]
@@ -293,6 +296,20 @@ def fit_annotated(
 # ------------------------------------------------------------------ the whole calibration
 
 
+def _rounded(bb: BehaviorBands, digits: int = 4) -> BehaviorBands:
+    """Band edges rounded to ``digits`` significant digits, outward (a band never shrinks)."""
+
+    def out(x: float, up: bool) -> float:
+        if not math.isfinite(x) or x == 0:
+            return x
+        step = 10.0 ** (math.floor(math.log10(abs(x))) - digits + 1)
+        return float(f"{(math.ceil(x / step) if up else math.floor(x / step)) * step:.{digits}g}")
+
+    bands = {m: Band(lo=out(b.lo, False), hi=out(b.hi, True), abs=b.abs) for m, b in bb.bands.items()}
+    return BehaviorBands(bands=bands, hold_s=bb.hold_s)
+
+
+
 def calibrate(
     episodes: list[Episode],
     metrics: Sequence[str] = PAPER_METRICS,
@@ -314,8 +331,10 @@ def calibrate(
     costs = {}
     for b, bb in tail.items():
         eps = [e for e in episodes if e.behavior == b]
+        bb = _rounded(bb)
         if any(e.annotation_s is not None for e in eps):
-            bb, costs[b] = fit_annotated(bb, eps, metrics, hold_s=hold_s)
+            bb = _rounded(fit_annotated(bb, eps, metrics, hold_s=hold_s)[0])
+            costs[b] = annotation_cost([e for e in eps if e.annotation_s is not None], bb)
         behaviors[b] = bb
     n_ann = sum(e.annotation_s is not None for e in episodes)
     fit = {
