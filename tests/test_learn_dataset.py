@@ -63,6 +63,8 @@ def test_round_trip(tmp_path):
     for a, b in zip(ds.segments, back.segments):
         assert (a.label, a.split, a.stream) == (b.label, b.split, b.stream)
         assert np.array_equal(a.samples, b.samples)
+    xa, _ = ds.windows("all", 10, 2)
+    assert len(xa) == sum(len(ds.windows(n, 10, 2)[0]) for n in SPLITS)
     x1, y1 = ds.windows("test", 10, 2)
     x2, y2 = back.windows("test", 10, 2)
     assert np.array_equal(x1, x2) and np.array_equal(y1, y2)

@@ -150,7 +150,7 @@ def register(app: typer.Typer) -> None:
     def evaluate_cmd(
         model: str = typer.Argument(..., help="Checkpoint path, or 'builtin'."),
         data: Path = typer.Argument(..., help="Dataset directory."),
-        split: str = typer.Option("test", help="Split to score: train, val or test."),
+        split: str = typer.Option("test", help="Split to score: train, val, test, or all (a dataset never trained on)."),
         stride: int = typer.Option(None, help="Window stride, samples (default: the checkpoint's)."),
         controllers: str = typer.Option(None, help="Score only these controllers' streams."),
         robots: str = typer.Option(None, help="Score only these swarm sizes."),
@@ -163,8 +163,8 @@ def register(app: typer.Typer) -> None:
         from ..learn.evaluate import ECE_BINS, evaluate
         from ..learn.inference import load_classifier
 
-        if split not in SPLITS:
-            raise UserError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}", source="--split")
+        if split not in (*SPLITS, "all"):
+            raise UserError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}, all", source="--split")
         clf = load_classifier(model)
         ds = load_dataset(data)
         if abs(ds.sample_rate_hz - clf.sample_rate_hz) > 0.05 * clf.sample_rate_hz:

@@ -88,15 +88,20 @@ class Dataset:
         return float(self.manifest["sample_rate_hz"])
 
     def split(self, name: str) -> list[Segment]:
-        """Segments of one split (``train``, ``val`` or ``test``)."""
+        """Segments of one split (``train``, ``val`` or ``test``), or of every split for ``all``."""
+        if name == "all":
+            return list(self.segments)
         if name not in SPLITS:
-            raise ValueError(f"unknown split {name!r}; expected one of {', '.join(SPLITS)}")
+            raise ValueError(f"unknown split {name!r}; expected one of {', '.join(SPLITS)} or all")
         return [s for s in self.segments if s.split == name]
 
     def windows(
         self, name: str, window: int, stride: int, streams: Iterable[int] | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """``(X (k, window) float32 metres, y (k,) int64)`` of one split; ``streams`` keeps only those ids."""
+        """``(X (k, window) float32 metres, y (k,) int64)`` of one split; ``streams`` keeps only those ids.
+
+        Windows never cross a segment boundary, also for ``all`` (a fresh dataset scored as a whole).
+        """
         keep = None if streams is None else set(streams)
         xs, ys = [], []
         for seg in self.split(name):
