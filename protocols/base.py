@@ -134,6 +134,15 @@ class Protocol(ABC):
 
     name: ClassVar[str] = "protocol"
 
+    #: Per-event invariants the conformance kit (``syncsbc.testing``) checks besides the generic ones.
+    #: Each is called as ``f(protocol, now, before, after, event, actions)`` with the views before and
+    #: after the event, and returns ``None`` when it holds or a one-line description of the violation.
+    INVARIANTS: ClassVar[tuple[Any, ...]] = ()
+
+    #: Whether the protocol forms a synchronized belief s (Stage 2). The conformance kit checks
+    #: agreement on s when True and on the internal belief b when False (Stage-1-only protocols).
+    SYNCHRONIZES: ClassVar[bool] = True
+
     def __init__(self, robot_id: int, n_classes: int, **params: Any):
         self.robot_id = int(robot_id)
         self.n_classes = int(n_classes)
