@@ -1,0 +1,60 @@
+"""Averaging: iterated nearest-neighbour average consensus over received values (after Olfati-Saber).
+
+Each robot keeps a consensus vector x_i, broadcast every step. At a step it becomes the mean of its
+own current prediction and the last x_j heard from each live neighbour:
+
+    x_i <- (P_i + sum_j x_j) / (1 + |N_i|)
+
+Iterating spreads information over many hops while the own term keeps x_i tracking new predictions
+(plain x_i <- mean(x_i, x_j) would converge to a fixed average and ignore everything learnt later).
+x_i stays in the simplex when the P_i do. The belief is the counter rule on w = argmax x_i:
+qualifying when x_w >= on, failing when x_w < off (probabilities).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar, Iterable
+
+import numpy as np
+
+from ..base import Message
+from ..wire import F32_BYTES, SEQ_BYTES
+from .hysteresis import HysteresisCounter
+
+
+@dataclass(frozen=True)
+class AverageMessage(Message):
+    """A consensus vector x_j. Size: header + seq (u32) + M float32."""
+
+    seq: int = 0
+    x: tuple[float, ...] = ()
+    kind: ClassVar[str] = "average"
+
+    def size_bytes(self) -> int:
+        return self.HEADER_BYTES + SEQ_BYTES + F32_BYTES * len(self.x)
+
+
+def average_step(P: np.ndarray, heard: Iterable[np.ndarray]) -> np.ndarray:
+    """(P + sum of heard x_j) / (1 + number heard)."""
+    total = np.array(P, dtype=float, copy=True)
+    count = 1
+    for x in heard:
+        total += x
+        count += 1
+    return total / count
+
+
+class AveragingBelief:
+    """The consensus vector and the counter rule on it."""
+
+    def __init__(self, n_classes: int, on: float = 0.6, off: float = 0.4, hyst: int = 5):
+        self.on, self.off = float(on), float(off)
+        self.x = np.zeros(int(n_classes))
+        self.counter = HysteresisCounter(n_classes, hyst)
+
+    def update(self, P: np.ndarray, heard: Iterable[np.ndarray]) -> tuple[bool, ...]:
+        self.x = average_step(P, heard)
+        w = int(np.argmax(self.x))
+        qualifies = bool(self.x[w] >= self.on)
+        return self.counter.step(w, qualifies, (not qualifies) and bool(self.x[w] < self.off))
