@@ -1,0 +1,179 @@
+"""Synchronization metrics from per-robot belief time series and the ground-truth time t_GT.
+
+Beliefs are step functions: ``times`` (T,) increasing, seconds, and ``values`` (N, T, M) bool, the
+belief of each of N robots from ``times[k]`` until ``times[k+1]`` (before ``times[0]``: empty). For a
+stable interval starting at t_GT with true class y (one-hot y*), per robot:
+
+* t_i^b = first time b_i = y* (at any time; before t_GT it is a false positive),
+* t_i^* = first time at or after t_GT that s_i = y* (a belief already held at t_GT counts at t_GT).
+
+Delta = max_i t_i^* - min_i t_i^*. A robot that never concludes is never dropped: it is counted in
+``n_robots - concluded`` and enters Delta at ``t_end`` (the end of observation), so Delta is then a
+lower bound and ``delta_censored`` is True; with no robot concluded Delta is NaN. Delays are
+t - t_GT (positive: late). Messages (send times and kinds, optionally bytes) are counted in total
+and until convergence (the last t_i^*, or ``t_end`` when not all concluded). Pure numpy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+
+def series_from_changes(
+    changes: Sequence[Iterable[tuple[float, Sequence[bool]]]], n_classes: int, start_s: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """(times, values) from per-robot change lists [(t, belief), ...], beliefs empty until their first change."""
+    changes = [list(c) for c in changes]
+    times = np.array(sorted({float(start_s), *(float(t) for c in changes for t, _ in c)}))
+    values = np.zeros((len(changes), len(times), n_classes), dtype=bool)
+    for i, c in enumerate(changes):
+        for t, b in sorted(c, key=lambda x: x[0]):
+            values[i, np.searchsorted(times, t) :] = np.asarray(b, dtype=bool)
+    return times, values
+
+
+def first_time(times: np.ndarray, values: np.ndarray, target: np.ndarray, t_min: float = -math.inf) -> float:
+    """First t >= t_min at which the step function (times, values (T, M)) equals ``target``; NaN if never."""
+    times = np.asarray(times, dtype=float)
+    match = np.all(np.asarray(values, dtype=bool) == np.asarray(target, dtype=bool), axis=-1)
+    held = np.searchsorted(times, t_min, side="right") - 1  # sample in force at t_min
+    if held >= 0 and match[held]:
+        return float(t_min)
+    later = np.nonzero(match & (times > t_min))[0]
+    return float(times[later[0]]) if later.size else math.nan
+
+
+def ever_before(times: np.ndarray, values: np.ndarray, target: np.ndarray, t_max: float) -> bool:
+    """True when the step function equals ``target`` at some time strictly before ``t_max``."""
+    times = np.asarray(times, dtype=float)
+    match = np.all(np.asarray(values, dtype=bool) == np.asarray(target, dtype=bool), axis=-1)
+    return bool(np.any(match & (times < t_max)))
+
+
+def _nan_to_none(x: Any) -> Any:
+    if isinstance(x, float) and math.isnan(x):
+        return None
+    if isinstance(x, np.ndarray):
+        return [_nan_to_none(float(v)) for v in x]
+    if isinstance(x, dict):
+        return {k: _nan_to_none(v) for k, v in x.items()}
+    return x
+
+
+@dataclass(frozen=True)
+class SyncMetrics:
+    """Synchronization of one stable interval. Times in seconds; NaN where undefined."""
+
+    n_robots: int
+    true_class: int
+    t_gt: float
+    t_end: float
+    t_b: np.ndarray  #: (N,) first correct internal belief
+    t_star: np.ndarray  #: (N,) first correct synchronized belief at or after t_GT
+    concluded: int  #: robots with a t_i^*
+    delta_s: float  #: max t* - min t*; never-concluded robots at t_end
+    delta_censored: bool  #: some robot never concluded (Delta is a lower bound)
+    convergence_s: float  #: last t_i^* when every robot concluded, else NaN
+    formation_delay_s: np.ndarray  #: (N,) t_i^b - t_GT
+    swarm_formation_delay_s: float  #: max_i t_i^b - t_GT (NaN if some robot never formed it)
+    false_positives: int  #: robots whose correct internal belief formed before t_GT
+    sync_false_positives: int  #: robots whose s_i was y* before t_GT
+    wrong_sync: int  #: robots whose s_i named another class at or after t_GT
+    messages_total: dict[str, int]
+    messages_until_convergence: dict[str, int]
+    bytes_total: int | None = None
+    bytes_until_convergence: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready (arrays as lists, NaN as None): the ``sync`` block of summary.json."""
+        return {k: _nan_to_none(v) for k, v in asdict(self).items()}
+
+
+def _count(kinds: Sequence[str], mask: np.ndarray) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for kind, keep in zip(kinds, mask):
+        if keep:
+            out[kind] = out.get(kind, 0) + 1
+    return dict(sorted(out.items()))
+
+
+def sync_metrics(
+    times: np.ndarray,
+    b: np.ndarray,
+    s: np.ndarray,
+    t_gt: float,
+    true_class: int,
+    *,
+    t_end: float | None = None,
+    message_times: Sequence[float] = (),
+    message_kinds: Sequence[str] = (),
+    message_bytes: Sequence[int] | None = None,
+) -> SyncMetrics:
+    """Metrics for the interval starting at ``t_gt`` with true class ``true_class``.
+
+    ``b``, ``s``: (N, T, M) bool over ``times`` (T,). ``t_end`` defaults to max(times[-1], t_gt).
+    """
+    times = np.asarray(times, dtype=float)
+    b, s = np.asarray(b, dtype=bool), np.asarray(s, dtype=bool)
+    if b.ndim != 3 or b.shape != s.shape or b.shape[1] != times.shape[0]:
+        raise ValueError("b and s must both have shape (N, T, M) with T = len(times)")
+    n, _, m = b.shape
+    if not 0 <= true_class < m:
+        raise ValueError(f"true_class {true_class} out of range for {m} classes")
+    t_end = float(max(times[-1] if times.size else t_gt, t_gt) if t_end is None else t_end)
+    y = np.zeros(m, dtype=bool)
+    y[true_class] = True
+
+    t_b = np.array([first_time(times, b[i], y) for i in range(n)])
+    t_star = np.array([first_time(times, s[i], y, t_gt) for i in range(n)])
+    done = ~np.isnan(t_star)
+    concluded = int(done.sum())
+    if concluded == 0:
+        delta = math.nan
+    else:
+        censored_t = np.where(done, t_star, t_end)
+        delta = float(censored_t.max() - censored_t.min())
+    convergence = float(t_star.max()) if concluded == n and n > 0 else math.nan
+
+    wrong = 0
+    for i in range(n):
+        named = s[i].any(axis=-1) & ~np.all(s[i] == y, axis=-1)
+        held_at_gt = np.searchsorted(times, t_gt, side="right") - 1
+        after = times >= t_gt
+        if held_at_gt >= 0:
+            after[held_at_gt] = True
+        wrong += bool(np.any(named & after))
+
+    mt = np.asarray(message_times, dtype=float)
+    kinds = list(message_kinds)
+    if mt.shape[0] != len(kinds):
+        raise ValueError("message_times and message_kinds differ in length")
+    horizon = convergence if not math.isnan(convergence) else t_end
+    until = mt <= horizon
+    nbytes = None if message_bytes is None else np.asarray(message_bytes, dtype=np.int64)
+
+    return SyncMetrics(
+        n_robots=n,
+        true_class=int(true_class),
+        t_gt=float(t_gt),
+        t_end=t_end,
+        t_b=t_b,
+        t_star=t_star,
+        concluded=concluded,
+        delta_s=delta,
+        delta_censored=bool(0 < concluded < n),
+        convergence_s=convergence,
+        formation_delay_s=t_b - t_gt,
+        swarm_formation_delay_s=float(np.max(t_b) - t_gt) if n and not np.isnan(t_b).any() else math.nan,
+        false_positives=int(np.sum(t_b < t_gt)),
+        sync_false_positives=int(sum(ever_before(times, s[i], y, t_gt) for i in range(n))),
+        wrong_sync=int(wrong),
+        messages_total=_count(kinds, np.ones(len(kinds), dtype=bool)),
+        messages_until_convergence=_count(kinds, until),
+        bytes_total=None if nbytes is None else int(nbytes.sum()),
+        bytes_until_convergence=None if nbytes is None else int(nbytes[until].sum()),
+    )
