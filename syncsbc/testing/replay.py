@@ -1,0 +1,169 @@
+"""Counterexamples as JSON event lists, and replaying them.
+
+A counterexample names the protocol class, its construction (robot id, classes, parameters) and the
+events one robot handled, in order, with local times::
+
+    {"protocol": "syncsbc.protocols.stacks:ESB", "robot": 0, "n_classes": 3, "params": {},
+     "check": "...", "message": "...",
+     "events": [[0.0, {"event": "started"}],
+                [0.1, {"event": "prediction", "p": [0.7, 0.2, 0.1]}],
+                [0.5, {"event": "timer", "name": "step"}],
+                [0.5, {"event": "message", "type": "syncsbc.protocols.sync.gossip:GossipMessage",
+                       "fields": {"sender": 1, "epoch": 2, "bits": [true, false, false]}}]]}
+
+Message fields come back as tuples where JSON has lists. Replay one from the shell with
+``python -m syncsbc.testing.replay FILE`` (prints each event and the actions it caused), or from
+Python with ``replay(doc)``. An agreement counterexample instead names a graph, a true class and a
+prediction seed; ``replay_agreement(doc)`` re-runs it in the harness.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import json
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+from syncsbc.protocols.base import Message, MessageReceived, PredictionReady, Protocol, Started, TimerFired
+
+
+def qualname(obj_or_cls: Any) -> str:
+    cls = obj_or_cls if isinstance(obj_or_cls, type) else type(obj_or_cls)
+    return f"{cls.__module__}:{cls.__qualname__}"
+
+
+def load_qualname(ref: str) -> Any:
+    module, _, attr = ref.partition(":")
+    obj: Any = importlib.import_module(module)
+    for part in attr.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+def to_jsonable(value: Any) -> Any:
+    """Plain JSON types: tuples, lists, sets and arrays as lists; floats kept exact (repr round-trips)."""
+    if isinstance(value, (bool, str)) or value is None:
+        return value
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        f = float(value)
+        return f if math.isfinite(f) else repr(f)
+    if isinstance(value, np.ndarray):
+        return [to_jsonable(v) for v in value.tolist()]
+    if isinstance(value, (frozenset, set)):
+        return [to_jsonable(v) for v in sorted(value)]
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if dataclasses.is_dataclass(value):
+        return {f.name: to_jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    return repr(value)
+
+
+def _tuples(value: Any) -> Any:
+    if isinstance(value, list):
+        return tuple(_tuples(v) for v in value)
+    return value
+
+
+def encode_event(event: Any) -> dict[str, Any]:
+    if isinstance(event, Started):
+        return {"event": "started"}
+    if isinstance(event, PredictionReady):
+        return {"event": "prediction", "p": to_jsonable(np.asarray(event.p, dtype=float))}
+    if isinstance(event, TimerFired):
+        return {"event": "timer", "name": event.name}
+    if isinstance(event, MessageReceived):
+        m = event.message
+        return {"event": "message", "type": qualname(m), "fields": to_jsonable(m)}
+    raise TypeError(f"cannot encode event {event!r}")
+
+
+def decode_event(data: dict[str, Any]) -> Any:
+    kind = data["event"]
+    if kind == "started":
+        return Started()
+    if kind == "prediction":
+        return PredictionReady(np.asarray(data["p"], dtype=float))
+    if kind == "timer":
+        return TimerFired(str(data["name"]))
+    if kind == "message":
+        cls = load_qualname(data["type"])
+        if not (isinstance(cls, type) and issubclass(cls, Message)):
+            raise TypeError(f"{data['type']} is not a Message")
+        return MessageReceived(cls(**{k: _tuples(v) for k, v in data["fields"].items()}))
+    raise ValueError(f"unknown event kind {kind!r}")
+
+
+def counterexample(
+    protocol_cls: type, robot: int, n_classes: int, params: dict[str, Any], events: list[tuple[float, Any]],
+    check: str = "", message: str = "",
+) -> dict[str, Any]:
+    """The JSON document for one robot's failing event list."""
+    return {
+        "protocol": qualname(protocol_cls),
+        "robot": int(robot),
+        "n_classes": int(n_classes),
+        "params": to_jsonable(params),
+        "check": check,
+        "message": message,
+        "events": [[float(t), encode_event(e)] for t, e in events],
+    }
+
+
+def build(doc: dict[str, Any]) -> tuple[Protocol, list[tuple[float, Any]]]:
+    """A fresh protocol instance and the decoded event list of a counterexample."""
+    cls = load_qualname(doc["protocol"])
+    proto = cls(int(doc["robot"]), int(doc["n_classes"]), **dict(doc.get("params") or {}))
+    events = [(float(t), decode_event(e)) for t, e in doc["events"]]
+    return proto, events
+
+
+def replay(doc: dict[str, Any]) -> list[tuple[float, Any, list[Any]]]:
+    """Run a counterexample: [(t, event, actions), ...]."""
+    proto, events = build(doc)
+    return [(t, e, proto.handle(t, e)) for t, e in events]
+
+
+def replay_agreement(doc: dict[str, Any]):
+    """Re-run an agreement counterexample; returns the harness ``Trace``."""
+    from .graphs import StaticGraph
+    from .harness import Harness, noisy_predictions
+
+    cls = load_qualname(doc["protocol"])
+    m, params = int(doc["n_classes"]), dict(doc.get("params") or {})
+    graph = StaticGraph(int(doc["graph"]["n"]), tuple(tuple(e) for e in doc["graph"]["edges"]))
+    robots = [cls(i, m, **params) for i in range(graph.n)]
+    predictions = noisy_predictions(int(doc["true_class"]), m, margin=3.0, noise=0.3, seed=int(doc["seed"]))
+    return Harness(robots, graph, predictions=predictions).run(float(doc["horizon_s"]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 1:
+        print("usage: python -m syncsbc.testing.replay COUNTEREXAMPLE.json", file=sys.stderr)
+        return 2
+    with open(args[0], encoding="utf-8") as f:
+        doc = json.load(f)
+    if doc.get("check") == "agreement":
+        trace = replay_agreement(doc)
+        for i in range(trace.n_robots):
+            print(f"robot {i}: b changes {trace.b_changes[i]}")
+            print(f"{'':9}s changes {trace.s_changes[i]}")
+        return 0
+    print(f"{doc['protocol']} robot {doc['robot']}, {doc['n_classes']} classes: {doc.get('check', '')}")
+    for t, event, actions in replay(doc):
+        print(f"{t:10.4f}  {event!r}")
+        for a in actions:
+            print(f"{'':12}-> {a!r}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

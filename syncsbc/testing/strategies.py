@@ -1,0 +1,52 @@
+"""Hypothesis strategies for driving protocols: probability vectors, schedules, connected graphs."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import strategies as st
+
+from .graphs import StaticGraph
+
+
+def probability_vectors(n_classes: int) -> st.SearchStrategy[tuple[float, ...]]:
+    """Points of the simplex: arbitrary ones, and ones peaked on a class (which beliefs need)."""
+    raw = st.lists(st.floats(0.0, 1.0, allow_nan=False), min_size=n_classes, max_size=n_classes).filter(
+        lambda xs: sum(xs) > 1e-6
+    )
+    arbitrary = raw.map(lambda xs: tuple(float(x) for x in np.asarray(xs) / np.sum(xs)))
+
+    def peaked(args: tuple[int, float]) -> tuple[float, ...]:
+        k, mass = args
+        rest = (1.0 - mass) / (n_classes - 1)
+        return tuple(mass if i == k else rest for i in range(n_classes))
+
+    peak = st.tuples(st.integers(0, n_classes - 1), st.floats(0.5, 1.0)).map(peaked)
+    return st.one_of(peak, arbitrary)
+
+
+def operations(n_robots: int, n_classes: int) -> st.SearchStrategy[tuple]:
+    """One schedule operation (see ``syncsbc.testing.driver``); deliveries are the most frequent."""
+    tick = st.tuples(st.just("tick"), st.floats(0.01, 1.5).map(lambda x: round(x, 3)))
+    predict = st.tuples(st.just("predict"), st.integers(0, n_robots - 1), probability_vectors(n_classes))
+    deliver = st.tuples(st.just("deliver"), st.integers(0, 12), st.integers(0, n_robots - 1))
+    restart = st.tuples(st.just("restart"), st.integers(0, n_robots - 1))
+    run = st.tuples(st.just("run"), probability_vectors(n_classes), st.floats(0.5, 20.0).map(lambda x: round(x, 1)))
+    return st.one_of(run, tick, predict, deliver, tick, predict, deliver, deliver, run, restart)
+
+
+def schedules(n_robots: int = 3, n_classes: int = 3, max_ops: int = 60) -> st.SearchStrategy[list[tuple]]:
+    """Lists of operations: calm spells, timers, predictions, deliveries (with losses, duplicates,
+    reorderings), restarts."""
+    return st.lists(operations(n_robots, n_classes), min_size=1, max_size=max_ops)
+
+
+@st.composite
+def connected_graphs(draw, min_robots: int = 2, max_robots: int = 6) -> StaticGraph:
+    """Random connected graphs: a random spanning tree plus random extra edges."""
+    n = draw(st.integers(min_robots, max_robots))
+    edges = []
+    for i in range(1, n):
+        edges.append((draw(st.integers(0, i - 1)), i))
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    extra = draw(st.lists(st.sampled_from(pairs), max_size=len(pairs))) if pairs else []
+    return StaticGraph(n, tuple(edges) + tuple(extra))
