@@ -1,0 +1,73 @@
+"""``syncsbc check [NAME|module:Class]``: run the protocol conformance checks.
+
+Exit 0 when every check passes, 1 when one fails (its shrunk counterexample is printed as a
+replayable JSON event list), 2 on a usage error (unknown protocol, bad option).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from ..errors import UserError
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("check")
+    def check(
+        protocol: str = typer.Argument(
+            None, metavar="[NAME|module:Class]", help="Built-in stack name or module:Class; default: every built-in stack."
+        ),
+        examples: int = typer.Option(40, "--examples", "-n", help="Random schedules tried per check."),
+        seed: int = typer.Option(0, "--seed", help="Seed of the search (same seed, same examples)."),
+        classes: int = typer.Option(3, "--classes", help="Number of behavior classes M."),
+        robots: int = typer.Option(3, "--robots", help="Robots driven by each schedule."),
+        save: Path = typer.Option(None, "--save", help="Also write failing counterexamples as JSON into this folder."),
+    ) -> None:
+        """Check a protocol: deterministic, isolated, well formed, sizes declared, its own invariants, agreement."""
+        from syncsbc.protocols.registry import STACKS, resolve
+        from syncsbc.testing.checks import check_protocol
+
+        if examples < 1:
+            raise UserError("must be at least 1", source="--examples")
+        if classes < 2:
+            raise UserError("must be at least 2", source="--classes")
+        if robots < 2:
+            raise UserError("must be at least 2", source="--robots")
+        names = [protocol] if protocol else list(STACKS)
+        try:
+            targets = [(name, resolve(name)) for name in names]
+        except LookupError as exc:
+            raise UserError(str(exc), source="protocol") from None
+
+        console = Console(highlight=False)
+        valid = True
+        for name, cls in targets:
+            console.print(f"[bold]{name}[/] ({cls.__module__}:{cls.__qualname__}), {examples} examples, seed {seed}")
+            with console.status(f"checking {name} ...") as status:
+                report = check_protocol(
+                    cls, n_classes=classes, examples=examples, seed=seed, n_robots=robots,
+                    progress=lambda phase: status.update(f"checking {name}: {phase} ..."),
+                )
+            for r in report.results:
+                mark = "[green]ok  [/]" if r.ok else "[red]FAIL[/]"
+                detail = f"  [dim]({r.detail})[/]" if r.ok and r.detail else ""
+                console.print(f"  {mark} {r.title}{detail}")
+                if not r.ok:
+                    console.print(f"       {r.detail}")
+                    text = json.dumps(r.counterexample, indent=1)
+                    console.print("       counterexample (save as a .json file; replay with "
+                                  "[bold]python -m syncsbc.testing.replay FILE[/]):")
+                    typer.echo(text)
+                    if save is not None:
+                        save.mkdir(parents=True, exist_ok=True)
+                        path = save / f"{cls.__qualname__}-{r.name}.json"
+                        path.write_text(text + "\n", encoding="utf-8")
+                        console.print(f"       written to {path}")
+            console.print("[green]valid[/]" if report.valid else "[red]invalid[/]")
+            valid = valid and report.valid
+        if not valid:
+            raise typer.Exit(1)
