@@ -10,6 +10,7 @@ from .classifier import ClassifierConfig
 from .faults import FaultsConfig, check_faults
 from .measure import MetricsConfig, OutputConfig
 from .network import NetworkConfig, check_network
+from .protocol import ProtocolConfig
 from .world import ArenaConfig, PhysicsConfig, RobotsConfig, SensorConfig, check_placement
 
 
@@ -31,6 +32,7 @@ class Scenario(Section):
     classifier: ClassifierConfig = Field(default_factory=ClassifierConfig)
     network: NetworkConfig = Field(default_factory=NetworkConfig)
     faults: FaultsConfig = Field(default_factory=FaultsConfig)
+    protocol: ProtocolConfig = Field(default_factory=ProtocolConfig)
 
     @model_validator(mode="after")
     def _cross_checks(self) -> "Scenario":
