@@ -68,7 +68,7 @@ def test_commands_take_effect_after_the_control_update():
     sc = syncsbc.load_scenario(
         None,
         overrides=[
-            "duration_s=1", "robots.count=1", "output.robots_rate_hz=50",
+            "duration_s=1", "robots.count=1", "output.robots_rate_hz=50", "protocol.stack=none",
             "robots.placement={kind: explicit, poses: [{x_m: 0.3, y_m: 0.71, theta_rad: 0.0}]}",
             "behavior.schedule=[{controller: {v_f_mps: 0.1, omega_f_radps: 0.0, v_t_mps: 0.1, omega_t_radps: 0.0}}]",
         ],

@@ -31,15 +31,15 @@ def test_default_grid_is_the_authors_layout_centred():
     poses = initial_poses(arena, robots, np.random.default_rng(0))
     assert poses.shape == (8, 3)
     xs, ys = np.unique(poses[:, 0].round(9)), np.unique(poses[:, 1].round(9))
-    # 1.71 m fits 5 columns at 0.38 m (1.52 m + one diameter); 8 robots make 2 rows 0.7 m apart.
-    assert len(xs) == 5 and len(ys) == 2
+    # The authors' layout: 4 columns 0.38 m apart, 2 rows 0.7 m apart (a balanced grid that fits 1.71 m).
+    assert len(xs) == 4 and len(ys) == 2
     np.testing.assert_allclose(np.diff(xs), 0.38)
     np.testing.assert_allclose(np.diff(ys), 0.7)
     assert (xs.min() + xs.max()) / 2 == pytest.approx(1.71 / 2)
     assert (ys.min() + ys.max()) / 2 == pytest.approx(1.42 / 2)
     # Row-major from the bottom left.
-    np.testing.assert_allclose(poses[:5, 1], ys.min())
-    np.testing.assert_allclose(poses[:5, 0], xs)
+    np.testing.assert_allclose(poses[:4, 1], ys.min())
+    np.testing.assert_allclose(poses[:4, 0], xs)
 
 
 def test_grid_columns_and_zero_headings():

@@ -16,3 +16,6 @@ robots:
 behavior:
   schedule:
     - controller: C1
+# Physics only: no classifier, protocol stack or radio (see scenarios/examples/esi-*.yaml for those).
+protocol:
+  stack: none

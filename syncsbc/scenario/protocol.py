@@ -25,8 +25,8 @@ class ProtocolConfig(Section):
     stack: str = Field(
         "esb",
         description=(
-            "Built-in stack (pure_sh, esb, esi; Stage-1 only: sample_hold, averaging, entropy, variance) "
-            "or a user protocol as module:Class."
+            "Built-in stack (pure_sh, esb, esi; Stage-1 only: sample_hold, averaging, entropy, variance), "
+            "a user protocol as module:Class, or 'none' (physics only: no classifier, protocol or radio)."
         ),
     )
     params: dict[str, Any] = Field(
@@ -79,6 +79,8 @@ class ProtocolConfig(Section):
     @classmethod
     def _known_stack(cls, value: str) -> str:
         key = canonical_name(value)
+        if key == "none":  # physics only: no classifier, protocol or radio
+            return key
         if ":" in key:
             module, _, attr = key.partition(":")
             if not module or not attr:

@@ -40,11 +40,25 @@ class GridPlacement(Section):
     dx_m: float = Field(0.38, gt=0, description="Spacing between columns, metres (authors: 0.38).")
     dy_m: float = Field(0.7, gt=0, description="Spacing between rows, metres (authors: 0.7).")
     columns: int | None = Field(
-        None, ge=1, description="Robots per row; default: as many as fit the arena width."
+        None,
+        ge=1,
+        description=(
+            "Robots per row; default: a balanced grid, ceil(sqrt(count * dy_m / dx_m)) (4 x 2 for 8 robots, "
+            "the authors' layout), capped at as many as fit the arena width."
+        ),
     )
     heading: Literal["random", "zero"] = Field(
         "random", description="Initial headings: uniform random (seeded) or all 0 rad."
     )
+
+
+    def columns_for(self, count: int, width_m: float, radius_m: float) -> int:
+        """Robots per row for ``count`` robots in an arena ``width_m`` wide (see ``columns``)."""
+        if self.columns is not None:
+            return self.columns
+        fit = max(1, int((width_m - 2 * radius_m) // self.dx_m) + 1)
+        balanced = math.ceil(math.sqrt(count * self.dy_m / self.dx_m))
+        return max(1, min(fit, balanced, count))
 
 
 class RandomPlacement(Section):
@@ -138,7 +152,7 @@ def check_placement(arena: ArenaConfig, robots: RobotsConfig) -> None:
                 if math.hypot(a.x_m - b.x_m, a.y_m - b.y_m) < 2 * r:
                     raise ValueError(f"robots.placement.poses: robots {i} and {j} overlap")
     elif isinstance(p, GridPlacement):
-        cols = p.columns or max(1, int((w - 2 * r) // p.dx_m) + 1)
+        cols = p.columns_for(robots.count, w, r)
         rows = math.ceil(robots.count / cols)
         need_w = (min(cols, robots.count) - 1) * p.dx_m + 2 * r
         need_h = (rows - 1) * p.dy_m + 2 * r

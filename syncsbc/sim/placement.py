@@ -45,9 +45,9 @@ def wrap_angle(theta: np.ndarray) -> np.ndarray:
     return (np.asarray(theta, dtype=float) + math.pi) % (2 * math.pi) - math.pi
 
 
-def grid_columns(w: float, radius_m: float, p: GridPlacement) -> int:
-    """Robots per grid row: ``p.columns`` or as many as fit the width ``w`` metres (same rule as the checker)."""
-    return p.columns or max(1, int((w - 2 * radius_m) // p.dx_m) + 1)
+def grid_columns(w: float, radius_m: float, p: GridPlacement, n: int) -> int:
+    """Robots per grid row in an arena ``w`` metres wide (the rule of ``GridPlacement.columns_for``)."""
+    return p.columns_for(n, w, radius_m)
 
 
 def grid_positions(w: float, h: float, n: int, radius_m: float, p: GridPlacement) -> np.ndarray:
@@ -55,7 +55,7 @@ def grid_positions(w: float, h: float, n: int, radius_m: float, p: GridPlacement
 
     Columns stay aligned; a partly filled last row starts at the left column.
     """
-    cols = grid_columns(w, radius_m, p)
+    cols = grid_columns(w, radius_m, p, n)
     rows = math.ceil(n / cols)
     span_x = (min(cols, n) - 1) * p.dx_m
     span_y = (rows - 1) * p.dy_m
