@@ -120,3 +120,11 @@ class BehaviorConfig(Section):
 
 class ControlConfig(Section):
     rate_hz: float = Field(20.0, gt=0, description="On-board control loop rate, Hz (HeRo firmware 20).")
+    boot_jitter_s: float = Field(
+        0.5,
+        ge=0,
+        description=(
+            "Each robot starts its protocol stack at a seeded uniform random time in [0, boot_jitter_s], "
+            "seconds, so robots' periodic timers are not in lockstep (0: all start together)."
+        ),
+    )

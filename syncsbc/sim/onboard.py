@@ -63,17 +63,24 @@ class Onboard:
             deliver=self._deliver, journal=self.journal, obstacles=walls, body_radius_m=sc.robots.radius_m,
         )
         self.down = np.zeros(n, dtype=bool)
+        self.booted = np.zeros(n, dtype=bool)  #: the stack has received Started
         self._timers: list[dict[str, object]] = [{} for _ in range(n)]
         self.log = BeliefLog(n, len(CLASSES))
 
     # ------------------------------------------------------------------ start, faults
 
     def start(self) -> None:
-        """Boot every robot at t = 0 and schedule the crash/restart timeline."""
-        for r in range(self.n):
-            self._dispatch(r, Started())
+        """Boot every robot at its seeded boot time and schedule the crash/restart timeline."""
+        jitter = self.sim.scenario.control.boot_jitter_s
+        boots = self.sim.streams.generator("boot").uniform(0.0, jitter, self.n) if jitter > 0 else np.zeros(self.n)
+        for r, t in enumerate(boots.tolist()):
+            self._at(t, lambda r=r: self._boot(r))
         for ev in self.faults._events():
             self._at(ev.time_s, lambda ev=ev: self._crash(ev.robot) if ev.crashed else self._restart(ev.robot, ev.keep_state))
+
+    def _boot(self, robot: int) -> None:
+        self.booted[robot] = True
+        self._dispatch(robot, Started())
 
     def _crash(self, robot: int) -> None:
         self.down[robot] = True
@@ -125,7 +132,7 @@ class Onboard:
         ev.callbacks.append(lambda _ev: fn())
 
     def _dispatch(self, robot: int, event) -> None:
-        if self.down[robot]:
+        if self.down[robot] or not self.booted[robot]:
             return
         now_local = self.faults.local_time(robot, self.env.now)
         actions = self.stacks[robot].handle(now_local, event)
