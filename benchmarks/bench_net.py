@@ -157,7 +157,7 @@ def main() -> None:
     repeats = args.repeats or (3 if args.quick else 5)
     results = []
     for case in cases(args.quick):
-        bare, med, ratios = [], [], []
+        bare, med, ratios, summary_times = [], [], [], []
         summary = None
         for _ in range(repeats):
             nb, tb, _ = run(case, use_medium=False)
@@ -165,11 +165,11 @@ def main() -> None:
             bare.append(nb / tb)
             med.append(nm / tm)
             ratios.append((nm / tm) / (nb / tb))
+            t0 = time.thread_time()
             summary = summarize(journal, case.sim_s, case.n)
+            summary_times.append(time.thread_time() - t0)
         rows = len(journal)
-        t0 = time.thread_time()
-        summarize(journal, case.sim_s, case.n)
-        summary_s = time.thread_time() - t0
+        summary_s = statistics.median(summary_times)
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.thread_time()
             journal.write_csv(f"{tmp}/messages.csv")

@@ -42,6 +42,7 @@ def test_same_seed_byte_identical_csv_other_seed_differs(tmp_path):
     c = busy_run(12).journal.write_csv(tmp_path / "c.csv").read_bytes()
     assert a == b
     assert a != c
+    assert all(isinstance(e[3], tuple) for e in busy_run(11).journal.entries)
     assert a.splitlines()[0].decode() == ",".join(COLUMNS)
 
 

@@ -185,7 +185,7 @@ class Medium:
                 if not recv:
                     return mid
             if self._lean_tx:
-                self._schedule_transmission(now, mid, message, sender, recv if lost == [] else tuple(recv), None, now)
+                self._schedule_transmission(now, mid, message, sender, recv if type(recv) is tuple else tuple(recv), None, now)
             else:
                 self._schedule(now, mid, message, sender, recv, None, now)
             return mid
