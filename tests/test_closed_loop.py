@@ -90,3 +90,32 @@ def test_crashed_robot_stops_and_is_counted():
     assert np.any(mine[mine[:, 0] < 1.0][:, 5] != 0), "it drove before the crash"
     assert r.summary["robot_faults"][0] == {"time_s": 1.0, "robot": 5, "event": "crash"}
     assert r.summary["sync"]["n_robots"] == 8
+
+
+def test_lossy_run_journal_and_summary_agree(tmp_path):
+    """8 robots, 20% loss, 50 ms mean latency: summary counters equal the journal's totals."""
+    r = _run(
+        "protocol.stack=esb",
+        "duration_s=40",
+        "network.loss={model: bernoulli, p: 0.2}",
+        "network.latency={model: exponential, min_s: 0.0, mean_s: 0.05}",
+    )
+    out = r.write(tmp_path / "run")
+    import csv
+
+    rows = list(csv.DictReader((out / "messages.csv").open()))
+    m = json.loads((out / "summary.json").read_text())["messages"]
+    sends = [x for x in rows if x["event"] == "send"]
+    delivered = [x for x in rows if x["event"] == "deliver"]
+    dropped = [x for x in rows if x["event"] == "drop"]
+    assert m["sent"] == len(sends) and m["delivered"] == len(delivered)
+    by_reason = {}
+    for x in dropped:
+        by_reason[x["reason"]] = by_reason.get(x["reason"], 0) + 1
+    assert {k: v for k, v in m["dropped"].items() if v} == by_reason
+    assert m["bytes"]["sent"] == sum(int(x["bytes"]) for x in sends)
+    lost = by_reason.get("loss", 0)
+    copies = lost + len(delivered)
+    assert 0.15 < lost / copies < 0.25, "loss rate near 20%"
+    lat = np.array([float(x["latency_s"]) for x in delivered])
+    assert lat.min() >= 0 and 0.035 < lat.mean() < 0.07
