@@ -115,6 +115,22 @@ def test_subset_reads_follow_the_requested_order():
     assert sensor.read(np.array([], dtype=int)).shape == (0,)
 
 
+@pytest.mark.parametrize("n", [3, 40, 150])
+def test_reads_within_a_tick_share_its_geometry_and_see_the_next_one(n):
+    world = random_scene(n, seed=4)
+    sensor = sensor_of(world)
+    together = sensor_of(world).true_distances(np.arange(n))
+    first, rest = sensor.true_distances(np.arange(0, n, 2)), sensor.true_distances(np.arange(1, n, 2))
+    np.testing.assert_array_equal(first[0], together[0][0::2])
+    np.testing.assert_array_equal(rest[1], together[1][1::2])
+    world.set_commands(np.full(n, 0.2), np.zeros(n))
+    for _ in range(10):
+        world.step()
+    moved = sensor.true_distances(np.arange(n))
+    np.testing.assert_array_equal(moved[0], sensor_of(world).true_distances(np.arange(n))[0])
+    assert not np.array_equal(moved[0], together[0])
+
+
 def _compare_backends(world, cfg, robots=None):
     idx = np.arange(world.n) if robots is None else robots
     d_np, h_np = sensor_of(world, "numpy", **cfg).true_distances(idx)

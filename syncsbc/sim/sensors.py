@@ -15,14 +15,15 @@ nothing in range is exactly ``range_m``. Robot i's z and dropout draws come from
 buffered in blocks, so adding robots or reading robots in another order never changes robot i's noise.
 
 Backends. ``"numpy"`` (the default; the fastest at 8, 100 and 1000 robots, see docs/world.md)
-intersects every ray analytically with the circles and the four wall lines. Swarms below
-``KDTREE_MIN_ROBOTS`` test every (sensor, robot) pair in one dense array. Larger ones build one scipy
-cKDTree per call: each sensor first tests its ``KNN`` nearest robots, which settles it when its answer
-is no farther than the k-th neighbour's surface (always so in a pile-up); the rest test only the
-robots inside the smallest disc containing their cone that also pass a cone test. ``"pymunk"`` runs
-one ``Space.segment_query_first`` per ray; it is the reference the numpy backend is tested against.
-The two differ only where a sensor starts inside another body (pymunk ignores that body; numpy
-reads 0).
+intersects every ray analytically with the circles and the four wall lines, by one of three paths
+that compute the same numbers and differ only in what they skip: up to ``DENSE_MAX_PAIRS`` (robot,
+sensor) pairs, every ray against every robot; below ``KDTREE_MIN_ROBOTS`` robots, a cone test on every
+pair, then rays on the cone's robots up to a bound set by the nearest one; from then on, one scipy
+cKDTree per call (each sensor's ``KNN`` nearest robots first, settled when the answer is no farther
+than the k-th one's surface, as in a pile; the rest cone-test the robots in a disc around the cone).
+``"pymunk"`` runs one ``Space.segment_query_first`` per ray; it is the reference the numpy backend is
+tested against. The two differ only where a sensor starts inside another body (pymunk ignores that
+body; numpy reads 0).
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ DENSE_MAX_PAIRS = 2048
 KDTREE_MIN_ROBOTS = 128
 #: Nearest robots tested per sensor in the first pruning stage.
 KNN = 6
+#: Swarms this small compute every robot's distance on a tick's first read (for that tick's later reads).
+_ALL_AT_ONCE = 16
 #: Noise draws buffered per robot (a speed knob; it does not change the numbers drawn).
 _NOISE_BLOCK = 256
 
@@ -88,6 +91,11 @@ class TofSensor:
         self._zu = np.zeros((n, _NOISE_BLOCK, 2))
         self._cursor = np.full(n, _NOISE_BLOCK, dtype=np.intp)  # all empty: filled on first read
         self._shape_index = {shape: i for i, shape in enumerate(world.shapes)}
+        # True distances of the current tick (the world only changes when it steps).
+        self._cache_step = -1
+        self._cached = np.zeros(n, dtype=bool)
+        self._dist = np.zeros(n)
+        self._hit = np.zeros(n, dtype=np.intp)
 
     # ------------------------------------------------------------------ public API
     def read(self, robots: np.ndarray, return_hit: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
@@ -117,14 +125,23 @@ class TofSensor:
         """(distance_m, hit_robot) for robot indices ``robots``, noiseless.
 
         ``distance_m`` is the nearest stop of any ray (``range_m`` if none); ``hit_robot`` is the index
-        of the robot that stopped it, or -1 for a wall or nothing in range.
+        of the robot that stopped it, or -1 for a wall or nothing in range. Computed once per robot and
+        world tick (keyed on ``World.steps``): several reads in one tick share the geometry.
         """
         idx = np.asarray(robots, dtype=np.intp).reshape(-1)
         if idx.size == 0:
             return np.zeros(0), np.zeros(0, dtype=np.intp)
-        if self.backend == "pymunk":
-            return self._pymunk_distances(idx)
-        return self._numpy_distances(idx)
+        if self.world.steps != self._cache_step:  # the world moved: forget the last tick's distances
+            self._cache_step = self.world.steps
+            self._cached[:] = False
+        need = idx[~self._cached[idx]]
+        if need.size:
+            if self.world.n <= _ALL_AT_ONCE:  # as cheap as a few: do everyone for the tick's later calls
+                need = np.arange(self.world.n)
+            compute = self._pymunk_distances if self.backend == "pymunk" else self._numpy_distances
+            self._dist[need], self._hit[need] = compute(need)
+            self._cached[need] = True
+        return self._dist[idx], self._hit[idx]
 
     def origins(self, robots: np.ndarray) -> np.ndarray:
         """(m, 2) sensor positions (front body edge), metres."""

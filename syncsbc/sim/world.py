@@ -78,7 +78,7 @@ class World:
 
     ``poses`` is (n, 3) of (x_m, y_m, theta_rad) from :func:`syncsbc.sim.placement.initial_poses`;
     ``actuation_rngs`` holds one Generator per robot for actuation noise (used only when the
-    configured noise is non-zero).
+    configured noise is non-zero). ``steps`` counts the ticks taken.
     """
 
     def __init__(
@@ -146,6 +146,7 @@ class World:
             self._controls.append(control)
             self.shapes.append(shape)
 
+        self.steps = 0  # ticks taken; readers key per-tick caches on it
         self._v_cmd = np.zeros(n)
         self._w_cmd = np.zeros(n)
         self._noise_buf = np.zeros((n, 2, 0))
@@ -257,6 +258,7 @@ class World:
                 ctrl.velocity = (a, b)
                 ctrl.angular_velocity = om
         self.space.step(self.dt_s)
+        self.steps += 1
         self._read_state()
 
     def _read_state(self) -> None:
