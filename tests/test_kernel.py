@@ -123,3 +123,21 @@ def test_cli_run_table(tmp_path, capsys):
     assert exc.value.code == 0
     out = capsys.readouterr().out
     assert "real-time factor" in out and "aggregation" in out
+
+
+def test_fast_tick_path_equals_general_path():
+    sc = _scenario("duration_s=10")
+    fast = Simulation(sc)
+    assert fast._one_event_per_tick
+    slow = Simulation(sc)
+    slow._one_event_per_tick = False
+    assert np.array_equal(fast.run().robots, slow.run().robots)
+
+
+def test_sensor_faster_than_physics_keeps_every_sample():
+    sim = Simulation(_scenario("sensor.rate_hz=80", "control.rate_hz=60"))
+    assert not sim._one_event_per_tick
+    result = sim.run()
+    for t, _ in result.tof:
+        assert len(t) in (480, 481)
+        assert np.allclose(np.diff(t), 1 / 80)

@@ -55,6 +55,8 @@ class Simulation:
 
         self.read_period_s = 1.0 / sc.sensor.rate_hz
         self.control_period_s = 1.0 / sc.control.rate_hz
+        dt = sc.physics.dt_s
+        self._one_event_per_tick = self.read_period_s >= dt and self.control_period_s >= dt
         self.next_read_s = self.streams.generator("sensor_phase").uniform(0.0, self.read_period_s, n)
         self.next_control_s = self.streams.generator("control_phase").uniform(0.0, self.control_period_s, n)
         self.tof_m = np.full(n, sc.sensor.range_m)
@@ -113,32 +115,53 @@ class Simulation:
         A robot whose control update comes before its read in this interval decides on its previous
         reading. Reads of all robots due together are computed in one vectorized call.
         """
+        if not self._one_event_per_tick:
+            self._sense_and_control_general(t1)
+            return
+        # Each robot has at most one read and one control update in this interval.
+        read_due = self.next_read_s < t1
+        ctrl_due = self.next_control_s < t1
+        early = ctrl_due & read_due & (self.next_control_s < self.next_read_s)
+        if early.any():
+            self._control(np.flatnonzero(early))
+        if read_due.any():
+            self._read(np.flatnonzero(read_due))
+        late = ctrl_due & ~early
+        if late.any():
+            self._control(np.flatnonzero(late))
+
+    def _sense_and_control_general(self, t1: float) -> None:
+        """The same for any rates: repeat until nothing is due, earliest event of each robot first."""
         while True:
             read_due = self.next_read_s < t1
             ctrl_due = self.next_control_s < t1
             if not (read_due.any() or ctrl_due.any()):
                 return
-            ctrl_first = ctrl_due & (~read_due | (self.next_control_s < self.next_read_s))
-            if ctrl_first.any():
-                r = np.flatnonzero(ctrl_first)
-                self.cmd_v[r], self.cmd_w[r] = self.schedule.commands(self.env.now, self.detected[r], r)
-                self.next_control_s[r] += self.control_period_s
-            reads = read_due & ~ctrl_first
+            first = ctrl_due & (~read_due | (self.next_control_s < self.next_read_s))
+            if first.any():
+                self._control(np.flatnonzero(first))
+            reads = (self.next_read_s < t1) & (self.next_read_s <= self.next_control_s)
             if reads.any():
-                robots = np.flatnonzero(reads)
-                times = self.next_read_s[robots].copy()
-                if self.detect_robots_only:
-                    d, hit = self.sensor.read(robots, return_hit=True)
-                    self.detected[robots] = (d < self.detect_below_m) & (hit >= 0)
-                else:
-                    d = self.sensor.read(robots)
-                    self.detected[robots] = d < self.detect_below_m
-                self.recorder.tof(robots, times, d)
-                for listener in self.tof_listeners:
-                    listener(robots, times, d)
-                self.tof_m[robots] = d
-                self.tof_time_s[robots] = times
-                self.next_read_s[robots] += self.read_period_s
+                self._read(np.flatnonzero(reads))
+
+    def _control(self, robots: np.ndarray) -> None:
+        self.cmd_v[robots], self.cmd_w[robots] = self.schedule.commands(self.env.now, self.detected[robots], robots)
+        self.next_control_s[robots] += self.control_period_s
+
+    def _read(self, robots: np.ndarray) -> None:
+        times = self.next_read_s[robots]
+        if self.detect_robots_only:
+            d, hit = self.sensor.read(robots, return_hit=True)
+            self.detected[robots] = (d < self.detect_below_m) & (hit >= 0)
+        else:
+            d = self.sensor.read(robots)
+            self.detected[robots] = d < self.detect_below_m
+        self.recorder.tof(robots, times, d)
+        for listener in self.tof_listeners:
+            listener(robots, times, d)
+        self.tof_m[robots] = d
+        self.tof_time_s[robots] = times
+        self.next_read_s[robots] = times + self.read_period_s
 
     def _physics(self, until_s: float, progress: ProgressFn | None):
         dt = self.scenario.physics.dt_s
