@@ -180,9 +180,11 @@ def sensor_paths(quick: bool) -> list[dict]:
                     else:
                         sensors_mod.DENSE_MAX_PAIRS, sensors_mod.KDTREE_MIN_ROBOTS = SENSOR_PATHS[name]
                         sensor = sensor_for(world, cfg, streams, "numpy")
+                    # The geometry itself: true_distances would serve repeats from its per-tick cache.
+                    geometry = sensor._pymunk_distances if name == "pymunk" else sensor._numpy_distances
                     t0 = time.perf_counter()
                     for _ in range(number):
-                        sensor.true_distances(idx)
+                        geometry(idx)
                     best[name] = min(best[name], (time.perf_counter() - t0) / number * 1e6)
             rows.append({"robots": n, "scene": mode, "reads": int(idx.size), "us": best})
     finally:
