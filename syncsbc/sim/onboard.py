@@ -75,7 +75,7 @@ class Onboard:
         boots = self.sim.streams.generator("boot").uniform(0.0, jitter, self.n) if jitter > 0 else np.zeros(self.n)
         for r, t in enumerate(boots.tolist()):
             self._at(t, lambda r=r: self._boot(r))
-        for ev in self.faults._events():
+        for ev in self.faults.crash_events:
             self._at(ev.time_s, lambda ev=ev: self._crash(ev.robot) if ev.crashed else self._restart(ev.robot, ev.keep_state))
 
     def _boot(self, robot: int) -> None:
