@@ -70,4 +70,6 @@ def register(app: typer.Typer) -> None:
             console.print("[green]valid[/]" if report.valid else "[red]invalid[/]")
             valid = valid and report.valid
         if not valid:
-            raise typer.Exit(1)
+            # SystemExit, not typer.Exit: click's non-standalone mode (syncsbc.cli.main) turns an Exit
+            # into a return value, which would end the process with status 0.
+            raise SystemExit(1)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import random
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any, Callable, Iterable
 
 from hypothesis import HealthCheck, Phase, Verbosity, find, settings
 from hypothesis import strategies as st
@@ -106,9 +106,16 @@ def check_protocol(
     agreement_examples: int | None = None,
     horizon_s: float = 90.0,
     progress: Callable[[str], None] | None = None,
+    only: Iterable[str] | None = None,
 ) -> CheckReport:
-    """Run every check on ``cls`` (constructed as ``cls(robot_id, n_classes, **params)``)."""
+    """Run the checks (all, or those named in ``only``) on ``cls``, constructed as
+    ``cls(robot_id, n_classes, **params)``. Each schedule search tries ``examples`` schedules."""
     params = dict(params or {})
+    wanted = set(CHECK_TITLES) if only is None else set(only)
+    unknown = wanted - set(CHECK_TITLES)
+    if unknown:
+        raise ValueError(f"unknown check(s) {sorted(unknown)}; known: {', '.join(CHECK_TITLES)}")
+    generic = [name for name in GENERIC_CHECKS if name in wanted]
 
     def factory(i: int) -> Protocol:
         return cls(i, n_classes, **params)
@@ -118,30 +125,33 @@ def check_protocol(
     strategy = schedules(n_robots, n_classes)
     failures: dict[str, Failure] = {}
 
+    replay = bool({"deterministic", "isolated"} & set(generic))
+
     def search(condition: Callable[[Failure], bool]) -> Failure | None:
         def fails(ops) -> bool:
-            f = run_schedule(factory, n_robots, n_classes, ops)
+            f = run_schedule(factory, n_robots, n_classes, ops, replay)
             return f is not None and condition(f)
 
         try:
             ops = find(strategy, fails, settings=_settings(examples), random=random.Random(rng.random()))
         except NoSuchExample:
             return None
-        return run_schedule(factory, n_robots, n_classes, ops)
+        return run_schedule(factory, n_robots, n_classes, ops, replay)
 
-    if progress:
-        progress("schedules")
-    first = search(lambda f: True)
-    if first is not None:
-        failures[first.check] = first
-        for name in GENERIC_CHECKS:
-            if name not in failures:
-                if progress:
-                    progress(name)
-                found = search(lambda f, name=name: f.check == name)
-                if found is not None:
-                    failures[name] = found
-    for name in GENERIC_CHECKS:
+    if generic:
+        if progress:
+            progress("schedules")
+        first = search(lambda f: f.check in generic)
+        if first is not None:
+            failures[first.check] = first
+            for name in generic:
+                if name not in failures:
+                    if progress:
+                        progress(name)
+                    found = search(lambda f, name=name: f.check == name)
+                    if found is not None:
+                        failures[name] = found
+    for name in generic:
         f = failures.get(name)
         if f is None:
             report.results.append(CheckResult(name, True))
@@ -149,6 +159,8 @@ def check_protocol(
             doc = counterexample(cls, f.robot, n_classes, params, f.events, check=name, message=f.message)
             report.results.append(CheckResult(name, False, f"robot {f.robot}: {f.message}", doc))
 
+    if "agreement" not in wanted:
+        return report
     if progress:
         progress("agreement")
     n_agree = agreement_examples if agreement_examples is not None else max(1, examples // 8)

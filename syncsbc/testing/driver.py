@@ -348,11 +348,13 @@ class Driver:
         return None
 
 
-def run_schedule(factory: Callable[[int], Protocol], n_robots: int, n_classes: int, ops: Sequence[Sequence[Any]]) -> Failure | None:
-    """Apply every operation, then the replay checks; the first failure or None."""
+def run_schedule(
+    factory: Callable[[int], Protocol], n_robots: int, n_classes: int, ops: Sequence[Sequence[Any]], replay: bool = True
+) -> Failure | None:
+    """Apply every operation, then (unless ``replay`` is False) the replay checks; the first failure or None."""
     driver = Driver(factory, n_robots, n_classes)
     for op in ops:
         driver.apply(op)
         if driver.failure is not None:
             return driver.failure
-    return driver.finish()
+    return driver.finish() if replay else None
