@@ -101,7 +101,7 @@ def esb_sync_only_when_quiet(proto, now, before, after, event, actions) -> str |
         return "ESB set s to something other than its gossip bits"
     if now - after.extra["bits_changed_s"] < p.esb_quiet_s - _EPS_S:
         return "ESB set s before its gossip bits were quiet long enough"
-    if len(after.extra["live"]) < p.min_neighbours:
+    if len(after.extra["live_at_check"]) < p.min_neighbours:
         return "ESB set s with too few live neighbours"
     return None
 
@@ -196,7 +196,7 @@ class ESB(SampleHold):
             epoch=self.gossip.epoch,
             bits=self.gossip.bits,
             bits_changed_s=self.gossip.changed_s,
-            live=self.live_at_check,
+            live_at_check=self.live_at_check,
             anomaly_count=self.anomaly.count,
         )
         return extra
@@ -251,7 +251,7 @@ def esi_sync_only_when_concluded(proto, now, before, after, event, actions) -> s
         return "ESI set s while a token was held"
     if now - after.extra["view_changed_s"] < p.ibs_quiet_s + p.ibs_stable_s - _EPS_S:
         return "ESI set s before its quiet and stable windows passed"
-    live = set(after.extra["live"])
+    live = set(after.extra["live_at_check"])
     if len(live) < p.min_neighbours:
         return "ESI set s with too few live neighbours"
     k = which(after.s)
@@ -357,7 +357,7 @@ class ESI(SampleHold):
             view_changed_s=self.ibs.changed_s,
             claims=tuple(sorted(self.ibs.claims)),
             result=self.result,
-            live=self.live_at_check,
+            live_at_check=self.live_at_check,
             anomaly_count=self.anomaly.count,
         )
         return extra

@@ -142,3 +142,11 @@ def test_make_stack_from_dicts_configs_and_references(tmp_path, monkeypatch):
     assert quiet.view().anomaly == 0.5
     slow = make_stack({"stack": "my_protocols:SlowESB", "esb_quiet_s": 5.0}, 1, M)
     assert isinstance(slow, Stack) and slow.params.esb_quiet_s == 5.0
+
+
+def test_harness_docstring_example_runs():
+    import doctest
+
+    import syncsbc.testing.harness as harness
+
+    assert doctest.testmod(harness).failed == 0
