@@ -105,7 +105,7 @@ class TofSensor:
         range, a lost sample or a reading that came out at ``range_m`` (for robot-only detection).
         """
         idx = np.asarray(robots, dtype=np.intp).reshape(-1)
-        d, hit = self.true_distances(idx)
+        d, hit = self.true_distances(idx)  # fancy-indexed copies: safe to modify
         L = self.range_m
         if idx.size == 0:
             return (d, hit) if return_hit else d
@@ -131,16 +131,19 @@ class TofSensor:
         idx = np.asarray(robots, dtype=np.intp).reshape(-1)
         if idx.size == 0:
             return np.zeros(0), np.zeros(0, dtype=np.intp)
-        if self.world.steps != self._cache_step:  # the world moved: forget the last tick's distances
-            self._cache_step = self.world.steps
-            self._cached[:] = False
-        need = idx[~self._cached[idx]]
-        if need.size:
-            if self.world.n <= _ALL_AT_ONCE:  # as cheap as a few: do everyone for the tick's later calls
-                need = np.arange(self.world.n)
-            compute = self._pymunk_distances if self.backend == "pymunk" else self._numpy_distances
-            self._dist[need], self._hit[need] = compute(need)
-            self._cached[need] = True
+        compute = self._pymunk_distances if self.backend == "pymunk" else self._numpy_distances
+        fresh = self.world.steps != self._cache_step  # the world moved: forget the last tick's distances
+        self._cache_step = self.world.steps
+        if self.world.n <= _ALL_AT_ONCE:  # as cheap as a few: everyone at once, for the tick's later calls
+            if fresh:
+                self._dist, self._hit = compute(np.arange(self.world.n))
+        else:
+            if fresh:
+                self._cached[:] = False
+            need = idx[~self._cached[idx]]
+            if need.size:
+                self._dist[need], self._hit[need] = compute(need)
+                self._cached[need] = True
         return self._dist[idx], self._hit[idx]
 
     def origins(self, robots: np.ndarray) -> np.ndarray:
