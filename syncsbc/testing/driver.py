@@ -141,7 +141,8 @@ def check_view(view: Any, m: int, b: tuple, s: tuple) -> str | None:
             return f"view().{name} is not an array of shape ({m},)"
     if not (np.all(np.isfinite(view.P)) and np.all(np.isfinite(view.I))):
         return "view() P or I is not finite"
-    if not isinstance(view.anomaly, (float, int)) or not 0.0 <= float(view.anomaly) <= 1.0:
+    if isinstance(view.anomaly, bool) or not isinstance(view.anomaly, (float, int, np.floating, np.integer)) \
+            or not 0.0 <= float(view.anomaly) <= 1.0:
         return f"view().anomaly {view.anomaly!r} is not in [0, 1]"
     if tuple(bool(x) for x in view.b) != b:
         return f"view().b {tuple(view.b)} differs from the last reported internal belief {b}"
