@@ -43,7 +43,8 @@ def main(argv: list[str] | None = None) -> None:
     debug = "--debug" in args
     err = Console(stderr=True)
     try:
-        app(args=args, prog_name="syncsbc", standalone_mode=False)
+        # Outside standalone mode click returns a command's typer.Exit code instead of raising it.
+        code = app(args=args, prog_name="syncsbc", standalone_mode=False)
     except UserError as exc:
         if debug:
             raise
@@ -61,4 +62,4 @@ def main(argv: list[str] | None = None) -> None:
             exc.show()
             sys.exit(exc.exit_code)
         raise
-    sys.exit(0)
+    sys.exit(code if isinstance(code, int) else 0)

@@ -141,3 +141,17 @@ def test_sensor_faster_than_physics_keeps_every_sample():
     for t, _ in result.tof:
         assert len(t) in (480, 481)
         assert np.allclose(np.diff(t), 1 / 80)
+
+
+def test_cli_passes_a_commands_exit_code_through(monkeypatch):
+    import typer
+
+    from syncsbc import cli
+
+    @cli.app.command("exit-three", hidden=True)
+    def _exit_three() -> None:
+        raise typer.Exit(3)
+
+    with pytest.raises(SystemExit) as exc:
+        main(["exit-three"])
+    assert exc.value.code == 3
