@@ -1,0 +1,214 @@
+"""The results store of a sweep: one JSON line per finished run, and a summary CSV derived from it.
+
+A store is a directory (docs/sweeps.md):
+
+* ``results.jsonl``: one record per finished run (id, overrides, params, seed, summary, wall time,
+  code version), appended by a single ``write`` of one whole line, then ``fsync``;
+* ``summary.csv``: derived from the records (id, seed, varied parameters, wall time, the metrics),
+  rewritten through a temporary file and ``os.replace``;
+* ``sweep.json``: the expanded sweep (source file, metrics, every run's id and parameters), same way;
+* ``failures.jsonl``: runs that raised (id, error, traceback), appended;
+* ``.lock``: held with ``flock`` by the one process writing the store.
+
+A SIGKILL can only cut the last line of ``results.jsonl`` short (a line is complete exactly when it
+ends in a newline), and ``open`` cuts such a tail off; the replaced files are whole or old. So a
+killed sweep loses at most its runs in flight, and a rerun rebuilds ``summary.csv`` from the records.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import io
+import json
+import math
+import os
+import time
+from pathlib import Path
+from typing import Any, Iterable
+
+from ..errors import UserError
+
+RESULTS = "results.jsonl"
+SUMMARY = "summary.csv"
+META = "sweep.json"
+FAILURES = "failures.jsonl"
+LOCK = ".lock"
+
+#: Least time between two rewrites of summary.csv while a sweep runs, seconds.
+CSV_INTERVAL_S = 1.0
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` with NaN and infinities as None, so every line is strict JSON."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    return value
+
+
+def extract(summary: dict[str, Any], path: str) -> Any:
+    """The value at a dotted path of a summary (list items by index), or None where it does not exist."""
+    node: Any = summary
+    for part in path.split("."):
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and part.lstrip("-").isdigit() and -len(node) <= int(part) < len(node):
+            node = node[int(part)]
+        else:
+            return None
+    return node
+
+
+def read_records(path: str | Path) -> list[dict[str, Any]]:
+    """Every complete record of a ``results.jsonl`` (a torn last line is skipped, the file left alone)."""
+    path = Path(path)
+    if not path.exists():
+        return []
+    data = path.read_bytes()
+    complete = data[: data.rfind(b"\n") + 1]
+    records = []
+    for number, line in enumerate(complete.splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            raise UserError(f"line {number} is not valid JSON (the store was edited by hand?)", source=str(path)) from None
+    return records
+
+
+def lock_directory(directory: Path) -> int:
+    """Take the exclusive ``flock`` on ``directory/.lock`` (released when the fd closes or the process dies)."""
+    fd = os.open(directory / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise UserError("another process is writing to this directory", source=str(directory)) from None
+    return fd
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Replace ``path`` with ``text`` through a synced temporary file: readers see the old file or the new, whole."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with open(tmp, "w", encoding="utf-8", newline="") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, (dict, list)):
+        return json.dumps(value, separators=(",", ":"))
+    return str(value)
+
+
+class ResultsStore:
+    """A sweep's results directory, opened for writing by one process at a time.
+
+    ``records`` maps run id to its record (the first, should an id ever appear twice); ``order`` (run ids)
+    and ``param_keys`` shape summary.csv.
+    """
+
+    def __init__(self, directory: str | Path, metrics: Iterable[str], param_keys: Iterable[str] = ()):
+        self.directory = Path(directory)
+        self.metrics = list(metrics)
+        self.param_keys = list(param_keys)
+        self.order: list[str] | None = None
+        self.records: dict[str, dict[str, Any]] = {}
+        self._lock_fd: int | None = None
+        self._fd: int | None = None
+        self._csv_at = 0.0
+
+    @property
+    def results_path(self) -> Path:
+        return self.directory / RESULTS
+
+    def open(self) -> "ResultsStore":
+        """Create the directory, take the lock, cut a torn last line, read the records."""
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise UserError(f"cannot create the results store: {exc.strerror}", source=str(self.directory)) from None
+        self._lock_fd = lock_directory(self.directory)
+        path = self.results_path
+        if path.exists():
+            size = path.stat().st_size
+            with open(path, "rb") as fh:
+                data = fh.read()
+            keep = data.rfind(b"\n") + 1
+            if keep < size:
+                os.truncate(path, keep)
+        for record in read_records(path):
+            self.records.setdefault(record["id"], record)
+        self._fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        return self
+
+    def done(self) -> set[str]:
+        """Ids of the finished runs."""
+        return set(self.records)
+
+    def append(self, record: dict[str, Any]) -> None:
+        """Add one finished run: one line, written whole and synced, then (at most every CSV_INTERVAL_S) the CSV."""
+        if self._fd is None:
+            raise RuntimeError("store is not open")
+        record = jsonable(record)
+        data = (json.dumps(record, separators=(",", ":"), allow_nan=False) + "\n").encode()
+        view = memoryview(data)
+        while view:
+            view = view[os.write(self._fd, view):]
+        os.fsync(self._fd)
+        self.records.setdefault(record["id"], record)
+        if time.monotonic() - self._csv_at >= CSV_INTERVAL_S:
+            self.write_csv()
+
+    def append_failure(self, failure: dict[str, Any]) -> None:
+        """Note a run that raised (it stays unfinished, so a rerun tries it again)."""
+        line = json.dumps(jsonable(failure), separators=(",", ":")) + "\n"
+        with open(self.directory / FAILURES, "a", encoding="utf-8") as fh:
+            fh.write(line)
+
+    def write_meta(self, meta: dict[str, Any]) -> None:
+        write_atomic(self.directory / META, json.dumps(jsonable(meta), indent=1) + "\n")
+
+    def csv_rows(self) -> list[list[str]]:
+        """summary.csv as rows: header, then one row per run (in ``order`` when set, else as finished)."""
+        header = ["id", "seed", *self.param_keys, "wall_time_s", *self.metrics]
+        ids = [i for i in self.order if i in self.records] if self.order is not None else list(self.records)
+        rows = [header]
+        for run_id in ids:
+            rec = self.records[run_id]
+            params = rec.get("params", {})
+            summary = rec.get("summary", {})
+            rows.append([run_id, _cell(rec.get("seed")), *(_cell(params.get(k)) for k in self.param_keys),
+                         _cell(rec.get("wall_time_s")), *(_cell(extract(summary, m)) for m in self.metrics)])
+        return rows
+
+    def write_csv(self) -> None:
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerows(self.csv_rows())
+        write_atomic(self.directory / SUMMARY, buf.getvalue())
+        self._csv_at = time.monotonic()
+
+    def close(self) -> None:
+        """Write the final CSV and release the lock."""
+        if self._fd is not None:
+            self.write_csv()
+            os.close(self._fd)
+            self._fd = None
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+            self._lock_fd = None
+
+    def __enter__(self) -> "ResultsStore":
+        return self.open() if self._fd is None else self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,343 @@
+"""Sweep files: a base scenario, a grid and zip of ``--set`` overrides and seeds, expanded into run specs.
+
+A sweep file (docs/sweeps.md)::
+
+    scenario: ../examples/dispersal-d1.yaml      # relative to the sweep file
+    set: {classifier.model: oracle, duration_s: 30}
+    grid: {protocol.stack: [esb, esi], network.loss.p: [0.0, 0.1]}
+    zip: {robots.count: [5, 8], network.radius_m: [0.5, 0.7]}
+    seeds: 3                                     # or a list: [0, 4, 9]
+    metrics: [t_gt_s, sync.delta_s, messages.sent]
+
+Every grid point (cartesian product of ``grid``, crossed with the rows of each ``zip`` group) and every
+seed is one :class:`RunSpec`. Each spec is validated by loading its scenario before anything runs, and
+carries the resolved scenario, so a worker needs no files. Its id hashes that scenario and the
+overrides: stable across reruns and machines, which is how a rerun finds what already finished.
+``run_spec`` is what a worker executes.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import itertools
+import json
+import math
+import subprocess
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from ..errors import UserError
+from ..scenario import load_scenario, parse_override
+from ..scenario.load import format_validation_error
+
+#: Fields of summary.json that depend on the wall clock; everything else is deterministic.
+WALL_CLOCK_FIELDS = ("wall_time_s", "real_time_factor")
+
+#: Metrics written to summary.csv when a sweep file names none (dotted paths into summary.json).
+DEFAULT_METRICS = ("t_gt_s", "sync.delta_s", "sync.concluded", "messages.sent")
+
+
+class RunSet(BaseModel):
+    """What to run: a base scenario, fixed overrides, varied overrides and seeds (shared by sweep and tune files)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str | None = Field(None, description="Name of the sweep (default: the file's stem).")
+    description: str = ""
+    scenario: str = Field(description="Base scenario file, relative to this file.")
+    set: dict[str, Any] = Field(default_factory=dict, description="Fixed overrides, key.path: value.")
+    grid: dict[str, list[Any]] | None = Field(None, description="Cartesian product: key.path: [values].")
+    zip: dict[str, list[Any]] | list[dict[str, list[Any]]] | None = Field(
+        None, description="Keys varied together (equal-length lists); a list of such groups is crossed."
+    )
+    seeds: int | list[int] | None = Field(None, description="A count (seeds 0..n-1) or a list; default the scenario's seed.")
+
+    @field_validator("grid")
+    @classmethod
+    def _grid(cls, grid: dict[str, list[Any]] | None) -> dict[str, list[Any]] | None:
+        if grid is not None and not grid:
+            raise ValueError("empty grid: give at least one key with a list of values (or leave grid out)")
+        for key, values in (grid or {}).items():
+            if not values:
+                raise ValueError(f"{key}: empty list of values")
+        return grid
+
+    @field_validator("zip")
+    @classmethod
+    def _zip(cls, zipped):
+        groups = [zipped] if isinstance(zipped, dict) else list(zipped or [])
+        for group in groups:
+            if not group:
+                raise ValueError("empty zip group")
+            lengths = {key: len(values) for key, values in group.items()}
+            if len(set(lengths.values())) > 1:
+                raise ValueError(f"zipped lists differ in length: {lengths}")
+            if 0 in lengths.values():
+                raise ValueError(f"zipped lists are empty: {', '.join(lengths)}")
+        return zipped
+
+    @field_validator("seeds")
+    @classmethod
+    def _seeds(cls, seeds: int | list[int] | None) -> int | list[int] | None:
+        if isinstance(seeds, int) and seeds < 1:
+            raise ValueError("a seed count must be at least 1")
+        if isinstance(seeds, list):
+            if not seeds:
+                raise ValueError("empty list of seeds")
+            if any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
+                raise ValueError("seeds must be distinct non-negative integers")
+        return seeds
+
+    def zip_groups(self) -> list[dict[str, list[Any]]]:
+        return [self.zip] if isinstance(self.zip, dict) else list(self.zip or [])
+
+    def seed_list(self) -> list[int | None]:
+        if self.seeds is None:
+            return [None]
+        return list(range(self.seeds)) if isinstance(self.seeds, int) else list(self.seeds)
+
+    def varied_keys(self) -> list[str]:
+        keys = list(self.grid or {})
+        for group in self.zip_groups():
+            keys += list(group)
+        return keys
+
+
+class SweepFile(RunSet):
+    """A sweep file: a run set plus the metrics its summary CSV extracts."""
+
+    metrics: list[str] = Field(default_factory=lambda: list(DEFAULT_METRICS),
+                               description="Dotted paths into summary.json, one summary.csv column each.")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: its stable ``id``, the ``overrides`` applied to the base scenario, its ``seed``, the varied
+    ``params`` (key: value, the CSV's columns) and the fully resolved ``scenario`` (a JSON-able dict)."""
+
+    id: str
+    overrides: tuple[str, ...]
+    seed: int
+    params: dict[str, Any]
+    scenario: dict[str, Any] = field(repr=False)
+    keep_dir: str | None = None  #: write the run directory here (``--keep-runs``)
+
+
+@dataclass
+class Sweep:
+    """A validated, expanded sweep file: ``specs`` in run order, ``metrics`` for the CSV."""
+
+    name: str
+    source: str
+    base: str
+    specs: list[RunSpec]
+    metrics: list[str]
+    param_keys: list[str]
+
+
+def format_override(key: str, value: Any) -> str:
+    """``key=value`` with the value written as one-line YAML, so ``parse_override`` reads back the same value."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=math.inf).strip()
+    if text.endswith("\n..."):
+        text = text[: -len("\n...")]
+    elif text.endswith("..."):
+        text = text[:-3].strip()
+    return f"{key}={text}"
+
+
+def read_run_set(path: Path, model: type[RunSet]) -> RunSet:
+    """Parse and validate a sweep (or tune) file; a problem is a one-line UserError naming file and field."""
+    if not path.is_file():
+        raise UserError("file not found" if not path.exists() else "not a file", source=str(path))
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        raise UserError(f"invalid YAML: {str(exc).splitlines()[0]}", source=str(path)) from None
+    if not isinstance(data, dict):
+        raise UserError("expected a mapping at the top level", source=str(path))
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise UserError(format_validation_error(exc), source=str(path)) from None
+
+
+def _check_keys(run_set: RunSet, extra: list[str], source: str) -> None:
+    """Every key is set by one section only, and no key is a prefix of another (order would matter)."""
+    keys = list(run_set.set) + run_set.varied_keys() + [".".join(parse_override(o)[0]) for o in extra]
+    seen: set[str] = set()
+    for key in keys:
+        if key == "seed":
+            raise UserError("vary the seed with 'seeds:', not as an override", source=source, field="seed")
+        if key in seen:
+            raise UserError("set twice (in set, grid, zip or --set)", source=source, field=key)
+        seen.add(key)
+    for a, b in itertools.permutations(seen, 2):
+        if b.startswith(a + "."):
+            raise UserError(f"overlaps {a!r}: give one or the other", source=source, field=b)
+
+
+def points(run_set: RunSet) -> list[dict[str, Any]]:
+    """The varied parameters of every grid point, in order: grid product (last key fastest), crossed with each zip group's rows."""
+    axes: list[list[dict[str, Any]]] = []
+    for key, values in (run_set.grid or {}).items():
+        axes.append([{key: v} for v in values])
+    for group in run_set.zip_groups():
+        keys = list(group)
+        axes.append([dict(zip(keys, row)) for row in zip(*group.values())])
+    return [dict(kv for part in combo for kv in part.items()) for combo in itertools.product(*axes)]
+
+
+def spec_id(scenario: dict[str, Any], overrides: tuple[str, ...]) -> str:
+    """12 hex digits of SHA-256 over the resolved scenario and the overrides (canonical JSON)."""
+    blob = json.dumps({"scenario": scenario, "overrides": list(overrides)}, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def expand(run_set: RunSet, base_dir: Path, extra_overrides: list[str] = (), source: str = "<sweep>") -> list[RunSpec]:
+    """Every (point, seed) as a validated RunSpec; a field the scenario lacks is a UserError naming the override."""
+    extra = list(extra_overrides)
+    _check_keys(run_set, extra, source)
+    base = base_dir / run_set.scenario
+    fixed = [format_override(k, v) for k, v in run_set.set.items()] + extra
+    specs: list[RunSpec] = []
+    seen: set[str] = set()
+    for params in points(run_set):
+        overrides = tuple(fixed + [format_override(k, v) for k, v in params.items()])
+        try:
+            scenario = load_scenario(base, overrides=overrides)
+        except UserError as exc:
+            varied = " ".join(format_override(k, v) for k, v in params.items()) or "(base)"
+            raise UserError(f"run {varied}: {exc}", source=source) from None
+        resolved = scenario.model_dump(mode="json")
+        for seed in run_set.seed_list():
+            data = dict(resolved, seed=resolved["seed"] if seed is None else seed)
+            sid = spec_id(data, overrides)
+            if sid in seen:
+                continue
+            seen.add(sid)
+            specs.append(RunSpec(sid, overrides, int(data["seed"]), dict(params), data))
+    return specs
+
+
+def load_sweep(path: str | Path, extra_overrides: list[str] = ()) -> Sweep:
+    """Read, validate and expand a sweep file (every run's scenario is loaded once here)."""
+    path = Path(path)
+    sweep_file = read_run_set(path, SweepFile)
+    specs = expand(sweep_file, path.parent, extra_overrides, source=str(path))
+    for metric in sweep_file.metrics:
+        if not metric or any(not part for part in metric.split(".")):
+            raise UserError(f"bad metric path {metric!r}", source=str(path), field="metrics")
+    return Sweep(
+        name=sweep_file.name or path.stem, source=str(path), base=str(path.parent / sweep_file.scenario),
+        specs=specs, metrics=list(sweep_file.metrics), param_keys=sweep_file.varied_keys(),
+    )
+
+
+@functools.lru_cache(maxsize=1)
+def code_version() -> str:
+    """``<package version>+g<git commit>[.dirty]`` of the code that runs, or just the version outside git."""
+    from .. import __version__
+
+    here = Path(__file__).resolve().parent
+    try:
+        rev = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=10"], cwd=here,
+                             capture_output=True, text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return __version__
+    described = rev.stdout.strip()
+    if rev.returncode != 0 or not described:
+        return __version__
+    return f"{__version__}+g{described.replace('-dirty', '.dirty')}"
+
+
+def run_spec(spec: RunSpec) -> dict[str, Any]:
+    """Simulate one spec (in whatever process runs it) and return its store record.
+
+    A run that raises gives ``{"id", "error", "traceback"}`` instead of a summary, so one bad run does not
+    stop a sweep.
+    """
+    from ..scenario import Scenario
+    from ..sim.kernel import simulate
+
+    started = time.perf_counter()
+    try:
+        result = simulate(Scenario.model_validate(spec.scenario))
+        if spec.keep_dir:
+            result.write(spec.keep_dir)
+    except Exception as exc:  # reported per run; the sweep goes on
+        return {"id": spec.id, "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
+    return {
+        "id": spec.id,
+        "overrides": list(spec.overrides),
+        "params": spec.params,
+        "seed": spec.seed,
+        "summary": result.summary,
+        "wall_time_s": round(time.perf_counter() - started, 6),
+        "code_version": code_version(),
+    }
+
+
+def deterministic(summary: dict[str, Any]) -> dict[str, Any]:
+    """The summary without its wall-clock fields: equal for equal specs on any executor."""
+    return {k: v for k, v in summary.items() if k not in WALL_CLOCK_FIELDS}
+
+
+@dataclass
+class SweepOutcome:
+    """What ``run_sweep`` did: runs in the sweep, already finished before, run now, and those that raised."""
+
+    store: Path
+    total: int
+    skipped: int
+    ran: int
+    failures: list[dict[str, Any]]
+
+
+def run_sweep(sweep: Sweep, out_dir: str | Path, executor, *, keep_runs: bool = False,
+              progress=None) -> SweepOutcome:
+    """Run every spec of ``sweep`` not yet in the store at ``out_dir``, appending each record as it finishes.
+
+    ``executor`` comes from ``executors.make_executor``; ``progress(finished, to_run, failed)`` is called
+    before the first run and after each. With ``keep_runs`` each run directory goes to ``out_dir/runs/ID``.
+    """
+    from dataclasses import replace
+
+    from .executors import completed
+    from .store import ResultsStore
+
+    out = Path(out_dir).resolve()
+    store = ResultsStore(out, sweep.metrics, sweep.param_keys).open()
+    failures: list[dict[str, Any]] = []
+    try:
+        store.order = [spec.id for spec in sweep.specs]
+        store.write_meta({
+            "name": sweep.name, "source": sweep.source, "base": sweep.base, "metrics": sweep.metrics,
+            "param_keys": sweep.param_keys, "code_version": code_version(),
+            "runs": [{"id": s.id, "seed": s.seed, "params": s.params, "overrides": list(s.overrides)} for s in sweep.specs],
+        })
+        done = store.done()
+        todo = [s for s in sweep.specs if s.id not in done]
+        if keep_runs:
+            todo = [replace(s, keep_dir=str(out / "runs" / s.id)) for s in todo]
+        finished = 0
+        if progress:
+            progress(0, len(todo), 0)
+        for _spec, record in completed(executor, run_spec, todo):
+            if "error" in record:
+                store.append_failure(record)
+                failures.append(record)
+            else:
+                store.append(record)
+            finished += 1
+            if progress:
+                progress(finished, len(todo), len(failures))
+    finally:
+        store.close()
+    return SweepOutcome(out, len(sweep.specs), len(sweep.specs) - len(todo), len(todo), failures)
