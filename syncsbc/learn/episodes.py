@@ -28,6 +28,8 @@ from .provenance import code_version
 #: HeRo firmware limits the variants are clipped to: linear m/s, angular rad/s.
 MAX_SPEED_MPS = 0.20
 MAX_OMEGA_RADPS = 8.0
+#: Override applied first to every episode (``--set`` may change it).
+PHYSICS_ONLY = "protocol.stack=none"
 
 
 @dataclass
@@ -83,11 +85,12 @@ def _spec(c: BinaryController) -> str:
 
 
 def episode_scenario(cfg: DatagenConfig, controller: BinaryController, n_robots: int, seed: int):
-    """The validated scenario of one episode."""
+    """The validated scenario of one episode: physics only, one controller, the episode's size and seed."""
     from ..scenario import load_scenario
 
     ref = controller.name if controller.name in KNOWN_CONTROLLERS else _spec(controller)
-    overrides = [*cfg.overrides, f"robots.count={n_robots}", f"duration_s={cfg.duration_s}",
+    # Physics only: rollouts need no classifier, protocol or radio (and must not depend on a classifier).
+    overrides = [PHYSICS_ONLY, *cfg.overrides, f"robots.count={n_robots}", f"duration_s={cfg.duration_s}",
                  f"behavior.schedule=[{{controller: {ref}}}]"]
     return load_scenario(cfg.scenario, overrides=overrides, seed=seed)
 
