@@ -1,0 +1,33 @@
+"""The bundled TCN: loads as 'builtin', matches its model card, and still reaches the card's accuracy on
+freshly simulated episodes (the card's fresh-check set, regenerated here from its datagen settings)."""
+
+import json
+
+import pytest
+import torch
+
+from syncsbc.learn.episodes import DatagenConfig, generate
+from syncsbc.learn.evaluate import evaluate
+from syncsbc.learn.inference import BUILTIN_PATH, load_classifier
+
+torch.set_num_threads(1)
+CARD = json.loads(BUILTIN_PATH.with_suffix(".json").read_text())
+
+
+def test_bundled_checkpoint_matches_the_paper_and_its_card():
+    clf = load_classifier("builtin")
+    h = clf.checkpoint.header
+    assert h["model"]["arch"] == "tcn" and h["model"]["width"] == 128
+    assert (clf.window, clf.stride, clf.sample_rate_hz) == (600, 30, 22.0)
+    assert BUILTIN_PATH.stat().st_size < 4_000_000
+    assert h["training"]["dataset_info"]["seeds"] == CARD["trained_on"]["datagen"]["seeds"]
+    assert CARD["test"]["accuracy"] >= 0.95  # the paper's claim, on held-out test segments
+
+
+def test_bundled_model_on_fresh_episodes():
+    fc = CARD["fresh_check"]
+    assert not set(fc["datagen"]["seeds"]) & set(CARD["trained_on"]["datagen"]["seeds"])
+    ds = generate(DatagenConfig(**fc["datagen"]))
+    m = evaluate(load_classifier("builtin"), ds, fc["split"], stride=fc["stride"])
+    assert m.windows == pytest.approx(fc["windows"], rel=0.05)
+    assert m.accuracy >= fc["accuracy"] - 0.02
