@@ -1,0 +1,128 @@
+"""``syncsbc tune``: the belief-timing objective, a tiny study that writes an includable override file,
+and bad input (storage URL, tune file) that exits 2 before anything is written."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from syncsbc import load_scenario
+from syncsbc.cli import main
+from syncsbc.errors import UserError
+from syncsbc.experiments.tune import DEFAULT_SPACES, belief_cost, load_tune
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = ROOT / "scenarios" / "examples" / "dispersal-d1.yaml"
+# D1 converges (t_GT about 7.6 s) and, with a 40-sample window, beliefs form within 14 s.
+TINY = (f"name: tiny\nscenario: {BASE}\n"
+        "set: {classifier.model: oracle, classifier.window: 40, classifier.stride: 10, protocol.alpha_ramp_steps: 0,"
+        " duration_s: 14}\nstrategies: [sample_hold]\ntrials: 3\n")
+
+
+def tune(args, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["tune", *map(str, args), "--quiet"])
+    out = capsys.readouterr()
+    return exc.value.code, out.out, out.err
+
+
+def segment(t_gt, delays, t_end=20.0):
+    return {"t_gt": t_gt, "t_end": t_end, "formation_delay_s": delays}
+
+
+def test_belief_cost_charges_late_early_and_missing_beliefs():
+    summary = {"sync": {"segments": [segment(5.0, [1.0, -2.0, None]), {"t_gt_s": None, "concluded": 0}]}}
+    cost = belief_cost(summary, early_weight=3.0, miss_penalty_s=4.0)
+    assert cost.robots == 3 and cost.segments == 1
+    assert cost.total == pytest.approx(1.0 + 3.0 * 2.0 + (20.0 - 5.0) + 4.0)
+    assert (cost.late, cost.early, cost.missed, cost.late_s) == (1, 1, 1, 1.0)
+    assert cost.attrs()["early_fraction"] == pytest.approx(1 / 3)
+    assert belief_cost({"sync": segment(2.0, [0.5])}, 1.0, 0.0).total == 0.5  # a one-segment block
+    assert belief_cost({"t_gt_s": 3.0}, 1.0, 0.0).robots == 0  # physics only: nothing to score
+
+
+def test_tiny_study_writes_a_loadable_override_and_a_rerun_continues(tmp_path, capsys):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TINY)
+    out = tmp_path / "tune"
+    code, _, err = tune([path, "--out", out, "--workers", "2"], capsys)
+    assert code == 0, err
+    best = out / "best-sample_hold.yaml"
+    assert "include: [best-sample_hold.yaml]" in best.read_text()
+    summary = json.loads((out / "tune.json").read_text())["strategies"]["sample_hold"]
+    assert summary["finished"] == 3 and summary["best_value"] >= 0
+    assert set(summary["best_params"]) == set(DEFAULT_SPACES["sample_hold"])
+
+    scenario_file = tmp_path / "use.yaml"
+    scenario_file.write_text(f"include: [tune/best-sample_hold.yaml]\nprotocol: {{stack: esb}}\n")
+    scenario = load_scenario(scenario_file)
+    assert scenario.protocol.stack == "esb"  # the including file wins
+    for name, value in summary["best_params"].items():
+        assert getattr(scenario.protocol, name) == value
+
+    code, _, err = tune([path, "--out", out, "--trials", "4"], capsys)
+    assert code == 0, err
+    import optuna
+
+    storage = optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(out / "study.journal")))
+    study = optuna.load_study(study_name="tiny-sample_hold", storage=storage)
+    assert len(study.trials) == 4 and all(t.state.name == "COMPLETE" for t in study.trials)
+    assert study.best_value == json.loads((out / "tune.json").read_text())["strategies"]["sample_hold"]["best_value"]
+
+
+@pytest.mark.parametrize("url, fragment", [
+    ("sqlite:////nonexistent-dir/sub/x.db", "cannot open sqlite:////nonexistent-dir/sub/x.db"),
+    ("no-such-dialect://x", "cannot open no-such-dialect://x"),
+    ("just-a-name", "not a database URL"),
+])
+def test_bad_storage_url_exits_2_and_writes_nothing(tmp_path, capsys, url, fragment):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TINY)
+    code, _, err = tune([path, "--out", tmp_path / "tune", "--storage", url], capsys)
+    assert code == 2 and fragment in err and err.count("\n") == 1
+    assert not (tmp_path / "tune").exists()
+
+
+@pytest.mark.parametrize("extra, fragment", [
+    ("space: {sample_hold: {taux: [0.1, 0.2]}}\n", "space.sample_hold.taux: not a protocol parameter"),
+    ("space: {sample_hold: {tau: [0.9, 0.1]}}\n", "low <= high"),
+    ("space: {sample_hold: {alpha_end: [0.1, 2.0]}}\n", "space.sample_hold.alpha_end = 2.0"),
+    ("space: {averaging: {avg_on: [0.5, 0.9]}}\n", "not among the strategies"),
+])
+def test_bad_tune_files_are_user_errors(tmp_path, extra, fragment):
+    path = tmp_path / "t.yaml"
+    path.write_text(TINY + extra)
+    with pytest.raises(UserError) as exc:
+        load_tune(path)
+    assert fragment in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_tune_file_may_not_set_what_it_tunes(tmp_path):
+    path = tmp_path / "t.yaml"
+    path.write_text(TINY.replace("duration_s: 14}", "duration_s: 14, protocol.stack: esb}"))
+    with pytest.raises(UserError, match="protocol.stack: chosen by 'strategies'"):
+        load_tune(path)
+    path.write_text(TINY.replace("duration_s: 14}", "duration_s: 14, protocol.tau: 0.5}"))
+    with pytest.raises(UserError, match="protocol.tau: tuned"):
+        load_tune(path)
+    path.write_text(TINY)
+    with pytest.raises(UserError, match="unknown strategy 'nope'"):
+        load_tune(path, strategies=["nope"])
+
+
+def test_a_study_whose_runs_never_reach_t_gt_exits_2(tmp_path, capsys):
+    path = tmp_path / "short.yaml"
+    path.write_text(TINY.replace("duration_s: 14", "duration_s: 3"))
+    code, _, err = tune([path, "--out", tmp_path / "tune"], capsys)
+    assert code == 2 and "t_GT" in err
+
+
+def test_an_rdb_storage_url_holds_the_study_instead_of_the_journal(tmp_path, capsys):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TINY)
+    url = f"sqlite:///{tmp_path / 'studies.db'}"
+    code, _, err = tune([path, "--out", tmp_path / "tune", "--storage", url, "--trials", "1"], capsys)
+    assert code == 0, err
+    assert json.loads((tmp_path / "tune" / "tune.json").read_text())["storage"] == url
+    assert not (tmp_path / "tune" / "study.journal").exists() and (tmp_path / "studies.db").stat().st_size > 0
+    assert (tmp_path / "tune" / "best-sample_hold.yaml").exists()
