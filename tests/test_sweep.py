@@ -143,3 +143,27 @@ def test_extract_follows_dotted_paths_and_list_indices():
     summary = {"a": {"b": [{"c": 1}, {"c": 2}]}, "n": None}
     assert extract(summary, "a.b.1.c") == 2 and extract(summary, "a.b.-1.c") == 2
     assert extract(summary, "a.b.5.c") is None and extract(summary, "a.x") is None and extract(summary, "n") is None
+
+
+def test_complete_size_finds_the_last_newline_across_blocks(tmp_path):
+    from syncsbc.experiments.store import complete_size
+
+    path = tmp_path / "f"
+    path.write_bytes(b"ab\n" + b"x" * 100)
+    assert complete_size(path, block=8) == 3
+    path.write_bytes(b"x" * 30)
+    assert complete_size(path, block=8) == 0
+    path.write_bytes(b"a\nb\n")
+    assert complete_size(path, block=3) == 4
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "scenarios" / "sweeps").glob("*.yaml")), ids=lambda p: p.name)
+def test_shipped_sweep_and_tune_files_validate(path):
+    from syncsbc.experiments.tune import load_tune
+
+    if path.name.startswith("tune-"):
+        tune = load_tune(path)
+        assert tune.specs and all(tune.specs.values())
+    else:
+        sweep = load_sweep(path)
+        assert sweep.specs and len({s.id for s in sweep.specs}) == len(sweep.specs)

@@ -126,3 +126,18 @@ def test_an_rdb_storage_url_holds_the_study_instead_of_the_journal(tmp_path, cap
     assert json.loads((tmp_path / "tune" / "tune.json").read_text())["storage"] == url
     assert not (tmp_path / "tune" / "study.journal").exists() and (tmp_path / "studies.db").stat().st_size > 0
     assert (tmp_path / "tune" / "best-sample_hold.yaml").exists()
+
+
+def test_a_trial_left_running_by_a_killed_tune_is_failed_and_not_counted(tmp_path, capsys):
+    import optuna
+    from optuna.storages.journal import JournalFileBackend
+
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TINY)
+    (tmp_path / "tune").mkdir()
+    storage = optuna.storages.JournalStorage(JournalFileBackend(str(tmp_path / "tune" / "study.journal")))
+    optuna.create_study(storage=storage, study_name="tiny-sample_hold").ask()  # never told: what a kill leaves
+    code, _, err = tune([path, "--out", tmp_path / "tune", "--trials", "2"], capsys)
+    assert code == 0, err
+    states = [t.state.name for t in optuna.load_study(study_name="tiny-sample_hold", storage=storage).trials]
+    assert states == ["FAIL", "COMPLETE", "COMPLETE"]

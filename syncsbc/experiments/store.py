@@ -25,7 +25,7 @@ import math
 import os
 import time
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Iterator
 
 from ..errors import UserError
 
@@ -63,22 +63,41 @@ def extract(summary: dict[str, Any], path: str) -> Any:
     return node
 
 
-def read_records(path: str | Path) -> list[dict[str, Any]]:
-    """Every complete record of a ``results.jsonl`` (a torn last line is skipped, the file left alone)."""
+def iter_records(path: str | Path) -> Iterator[dict[str, Any]]:
+    """Each complete record of a ``results.jsonl``, streamed (a torn last line is skipped, the file left alone)."""
     path = Path(path)
     if not path.exists():
-        return []
-    data = path.read_bytes()
-    complete = data[: data.rfind(b"\n") + 1]
-    records = []
-    for number, line in enumerate(complete.splitlines(), start=1):
-        if not line.strip():
-            continue
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:
-            raise UserError(f"line {number} is not valid JSON (the store was edited by hand?)", source=str(path)) from None
-    return records
+        return
+    with open(path, "rb") as fh:
+        for number, line in enumerate(fh, start=1):
+            if not line.endswith(b"\n"):
+                return  # cut short by a kill: not a record
+            if not line.strip():
+                continue
+            try:
+                yield json.loads(line)
+            except json.JSONDecodeError:
+                raise UserError(f"line {number} is not valid JSON (edited by hand?)", source=str(path)) from None
+
+
+def read_records(path: str | Path) -> list[dict[str, Any]]:
+    """Every complete record of a ``results.jsonl``, in the order they were appended."""
+    return list(iter_records(path))
+
+
+def complete_size(path: Path, block: int = 1 << 16) -> int:
+    """Bytes of ``path`` up to and including its last newline (0 if it has none)."""
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        end = size
+        while end > 0:
+            start = max(0, end - block)
+            fh.seek(start)
+            at = fh.read(end - start).rfind(b"\n")
+            if at >= 0:
+                return start + at + 1
+            end = start
+    return 0
 
 
 def lock_directory(directory: Path) -> int:
@@ -113,8 +132,9 @@ def _cell(value: Any) -> str:
 class ResultsStore:
     """A sweep's results directory, opened for writing by one process at a time.
 
-    ``records`` maps run id to its record (the first, should an id ever appear twice); ``order`` (run ids)
-    and ``param_keys`` shape summary.csv.
+    ``rows`` maps each finished run's id to its summary.csv row (the first record, should an id ever
+    appear twice); whole records stay on disk (``read_records``). ``order`` (run ids) and
+    ``param_keys`` shape summary.csv.
     """
 
     def __init__(self, directory: str | Path, metrics: Iterable[str], param_keys: Iterable[str] = ()):
@@ -122,7 +142,7 @@ class ResultsStore:
         self.metrics = list(metrics)
         self.param_keys = list(param_keys)
         self.order: list[str] | None = None
-        self.records: dict[str, dict[str, Any]] = {}
+        self.rows: dict[str, list[str]] = {}
         self._lock_fd: int | None = None
         self._fd: int | None = None
         self._csv_at = 0.0
@@ -140,20 +160,17 @@ class ResultsStore:
         self._lock_fd = lock_directory(self.directory)
         path = self.results_path
         if path.exists():
-            size = path.stat().st_size
-            with open(path, "rb") as fh:
-                data = fh.read()
-            keep = data.rfind(b"\n") + 1
-            if keep < size:
+            keep = complete_size(path)
+            if keep < path.stat().st_size:
                 os.truncate(path, keep)
-        for record in read_records(path):
-            self.records.setdefault(record["id"], record)
+        for record in iter_records(path):
+            self.rows.setdefault(record["id"], self.row(record))
         self._fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         return self
 
     def done(self) -> set[str]:
         """Ids of the finished runs."""
-        return set(self.records)
+        return set(self.rows)
 
     def append(self, record: dict[str, Any]) -> None:
         """Add one finished run: one line, written whole and synced, then (at most every CSV_INTERVAL_S) the CSV."""
@@ -165,7 +182,7 @@ class ResultsStore:
         while view:
             view = view[os.write(self._fd, view):]
         os.fsync(self._fd)
-        self.records.setdefault(record["id"], record)
+        self.rows.setdefault(record["id"], self.row(record))
         if time.monotonic() - self._csv_at >= CSV_INTERVAL_S:
             self.write_csv()
 
@@ -178,18 +195,19 @@ class ResultsStore:
     def write_meta(self, meta: dict[str, Any]) -> None:
         write_atomic(self.directory / META, json.dumps(jsonable(meta), indent=1) + "\n")
 
+    def header(self) -> list[str]:
+        return ["id", "seed", *self.param_keys, "wall_time_s", *self.metrics]
+
+    def row(self, record: dict[str, Any]) -> list[str]:
+        """One run's summary.csv row: id, seed, varied parameters, wall time, metrics (empty where missing)."""
+        params, summary = record.get("params", {}), record.get("summary", {})
+        return [record["id"], _cell(record.get("seed")), *(_cell(params.get(k)) for k in self.param_keys),
+                _cell(record.get("wall_time_s")), *(_cell(extract(summary, m)) for m in self.metrics)]
+
     def csv_rows(self) -> list[list[str]]:
-        """summary.csv as rows: header, then one row per run (in ``order`` when set, else as finished)."""
-        header = ["id", "seed", *self.param_keys, "wall_time_s", *self.metrics]
-        ids = [i for i in self.order if i in self.records] if self.order is not None else list(self.records)
-        rows = [header]
-        for run_id in ids:
-            rec = self.records[run_id]
-            params = rec.get("params", {})
-            summary = rec.get("summary", {})
-            rows.append([run_id, _cell(rec.get("seed")), *(_cell(params.get(k)) for k in self.param_keys),
-                         _cell(rec.get("wall_time_s")), *(_cell(extract(summary, m)) for m in self.metrics)])
-        return rows
+        """summary.csv: the header, then one row per run (in ``order`` when set, else as finished)."""
+        ids = [i for i in self.order if i in self.rows] if self.order is not None else list(self.rows)
+        return [self.header(), *(self.rows[i] for i in ids)]
 
     def write_csv(self) -> None:
         buf = io.StringIO()

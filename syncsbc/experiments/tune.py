@@ -38,15 +38,15 @@ STAGE1 = ("sample_hold", "averaging", "entropy", "variance")
 
 #: Default search spaces: parameter -> (low, high). Off-thresholds stay at their defaults, which lie below
 #: every on-threshold here, so a sampled rule always counts up above where it counts down.
+_SAMPLE_HOLD = {"tau": (0.34, 0.95), "rho": (0.0, 10.0), "hyst": (1, 10), "sigma": (0.0, 0.1)}
 DEFAULT_SPACES: dict[str, dict[str, tuple[float, float]]] = {
-    "sample_hold": {"tau": (0.34, 0.95), "rho": (0.0, 10.0), "hyst": (1, 10), "sigma": (0.0, 0.1)},
+    "sample_hold": _SAMPLE_HOLD,
     "averaging": {"avg_on": (0.41, 0.95), "hyst": (1, 10)},
     "entropy": {"entropy_on": (0.31, 0.95), "hyst": (1, 10)},
     "variance": {"variance_on": (0.31, 0.95), "variance_max": (0.01, 0.5), "hyst": (1, 10)},
+    # Stage 1 of these stacks is Sample-and-Hold
+    "pure_sh": _SAMPLE_HOLD, "esb": _SAMPLE_HOLD, "esi": _SAMPLE_HOLD,
 }
-#: Stacks whose Stage 1 is Sample-and-Hold share its default space.
-for _stack in ("pure_sh", "esb", "esi"):
-    DEFAULT_SPACES[_stack] = DEFAULT_SPACES["sample_hold"]
 
 JOURNAL = "study.journal"
 
@@ -68,6 +68,13 @@ class TuneFile(RunSet):
     @classmethod
     def _known(cls, names: list[str]) -> list[str]:
         return canonical_strategies(names)
+
+    @field_validator("space")
+    @classmethod
+    def _space_names(cls, space: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+        from syncsbc.protocols.registry import canonical_name
+
+        return {canonical_name(name): entries for name, entries in space.items()}
 
 
 def canonical_strategies(names: list[str]) -> list[str]:
@@ -165,6 +172,7 @@ def load_tune(path: str | Path, extra_overrides: list[str] = (), strategies: lis
     keys = list(tf.set) + tf.varied_keys() + [o.split("=", 1)[0].strip() for o in extra_overrides]
     if any(k == "protocol.stack" or k == "protocol" for k in keys):
         raise UserError("chosen by 'strategies' in a tune file; do not set it", source=source, field="protocol.stack")
+    taken = {k.split(".", 1)[1] for k in keys if k.startswith("protocol.")}
     specs, spaces = {}, {}
     for strategy in tf.strategies:
         if strategy not in tf.space and strategy not in DEFAULT_SPACES:
@@ -172,7 +180,6 @@ def load_tune(path: str | Path, extra_overrides: list[str] = (), strategies: lis
         entries = tf.space.get(strategy, DEFAULT_SPACES.get(strategy))
         spaces[strategy] = parse_space(strategy, dict(entries), source)
         specs[strategy] = expand(tf, path.parent, [*extra_overrides, f"protocol.stack={strategy}"], source=source)
-        taken = {k.split(".", 1)[1] for k in keys if k.startswith("protocol.")}
         for p in spaces[strategy]:
             if p.name in taken:
                 raise UserError("tuned, so it cannot also be set", source=source, field=f"protocol.{p.name}")
@@ -277,8 +284,9 @@ def tune_strategy(tune: Tune, strategy: str, storage, executor, out: Path, *,
                   fail_stale: bool = False) -> StrategyResult:
     """Run one study until it has ``trials`` finished trials (default: the file's); write its best override file.
 
-    ``progress(finished, trials, best)`` after each trial. ``fail_stale`` marks trials left RUNNING by a
-    killed tune as failed (only safe when nobody else uses the storage).
+    A trial whose runs raised counts as finished (failed); ``progress(finished, trials, best)`` is called
+    after each trial. ``fail_stale`` marks trials left RUNNING by a killed tune as failed, uncounted (only
+    safe when nobody else uses the storage).
     """
     import optuna
     from optuna.trial import TrialState
@@ -290,7 +298,6 @@ def tune_strategy(tune: Tune, strategy: str, storage, executor, out: Path, *,
     study_name = f"{tune.name}-{strategy}"
     study = optuna.create_study(storage=storage, study_name=study_name, direction="minimize", load_if_exists=True,
                                 sampler=optuna.samplers.TPESampler(seed=tf.sampler_seed))
-    ended = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL)
     if fail_stale:
         for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
             study.tell(stale.number, state=TrialState.FAIL)
@@ -298,7 +305,9 @@ def tune_strategy(tune: Tune, strategy: str, storage, executor, out: Path, *,
     open_trials: dict[int, dict[str, Any]] = {}
 
     def finished() -> int:
-        return len(study.get_trials(deepcopy=False, states=ended))
+        """Trials that count: scored ones, and failed ones whose runs raised (not those a kill left behind)."""
+        return sum(1 for t in study.get_trials(deepcopy=False) if t.state in (TrialState.COMPLETE, TrialState.PRUNED)
+                   or (t.state == TrialState.FAIL and "error" in t.user_attrs))
 
     def items():
         while finished() + len(open_trials) < budget:
