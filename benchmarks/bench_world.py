@@ -152,7 +152,9 @@ TARGETS = {"8 robots": 200.0, "100 robots": 50.0, "1000 robots": 1.0}
 
 #: Module constants (DENSE_MAX_PAIRS, KDTREE_MIN_ROBOTS) forcing each numpy sensor path.
 SENSOR_PATHS = {"dense": (10**9, 10**9), "cone": (0, 10**9), "cKDTree": (0, 0)}
-PATH_CASES = [(8, "drive"), (32, "drive"), (64, "drive"), (100, "drive"), (100, "pileup"), (200, "drive"), (1000, "drive")]
+PATH_CASES = [
+    (8, "drive"), (32, "drive"), (64, "drive"), (100, "drive"), (100, "pileup"), (200, "drive"), (1000, "drive")
+]
 
 
 def sensor_paths(quick: bool) -> list[dict]:
@@ -201,7 +203,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="shorter runs, 3 repeats (a smoke test)")
     ap.add_argument("--json", metavar="PATH", help="also write the results as JSON")
     ap.add_argument("--repeats", type=int, default=None, help="runs per case (default 5, quick 3)")
-    ap.add_argument("--sensor-paths", action="store_true", help="also time every sensor path (how the default was chosen)")
+    ap.add_argument(
+        "--sensor-paths", action="store_true", help="also time every sensor path (how the default was chosen)"
+    )
     args = ap.parse_args(argv)
     repeats = args.repeats or (3 if args.quick else 5)
     rows = []

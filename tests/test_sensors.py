@@ -18,7 +18,8 @@ W, H = ArenaConfig().width_m, ArenaConfig().height_m  # 1.71 m x 1.42 m
 def world_of(poses, arena=None):
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
     n = len(poses)
-    return World(arena or ArenaConfig(), RobotsConfig(count=n), PhysicsConfig(), poses, [np.random.default_rng(i) for i in range(n)])
+    rngs = [np.random.default_rng(i) for i in range(n)]
+    return World(arena or ArenaConfig(), RobotsConfig(count=n), PhysicsConfig(), poses, rngs)
 
 
 def sensor_of(world, backend="numpy", seed=0, **cfg):

@@ -10,9 +10,7 @@ from hypothesis import strategies as st
 from syncsbc.scenario.world import (
     ActuationNoise,
     ArenaConfig,
-    ExplicitPlacement,
     PhysicsConfig,
-    Pose,
     RandomPlacement,
     RobotsConfig,
 )
@@ -54,7 +52,10 @@ def worst_overlap(world):
     np.fill_diagonal(d, np.inf)
     robots = 2 * r - d.min() if world.n > 1 else -np.inf
     wall = max(
-        (r - p[:, 0]).max(), (p[:, 0] + r - world.width_m).max(), (r - p[:, 1]).max(), (p[:, 1] + r - world.height_m).max()
+        (r - p[:, 0]).max(),
+        (p[:, 0] + r - world.width_m).max(),
+        (r - p[:, 1]).max(),
+        (p[:, 1] + r - world.height_m).max(),
     )
     return robots, wall
 

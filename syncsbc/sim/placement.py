@@ -78,7 +78,9 @@ def random_positions(
     sep = 2 * radius_m + p.clearance_m
     lo_x, hi_x, lo_y, hi_y = margin, w - margin, margin, h - margin
     if hi_x < lo_x or hi_y < lo_y:
-        raise ValueError(f"robots of radius {radius_m} m with clearance {p.clearance_m} m do not fit {w:.3f} m x {h:.3f} m")
+        raise ValueError(
+            f"robots of radius {radius_m} m with clearance {p.clearance_m} m do not fit {w:.3f} m x {h:.3f} m"
+        )
     gx = max(1, math.ceil(w / sep))
     gy = max(1, math.ceil(h / sep))
     cells = np.full((gx + 2, gy + 2, 4), -1, dtype=np.int64)  # padded by one cell on every side
