@@ -49,6 +49,12 @@ class Onboard:
         self.n = n = sim.n
         self.classes = CLASSES
         self._class_index = {c: i for i, c in enumerate(CLASSES)}
+        if sc.classifier.model != "oracle":
+            # In-simulation batches are small (the windows due in one tick); torch's intra-op thread pool
+            # then costs far more than it saves (measured 600 ms vs 7.5 ms per window on 2 shared cores).
+            import torch
+
+            torch.set_num_threads(1)
         self.classifier = make_window_classifier(
             sc.classifier, n, sc.sensor.rate_hz, sim.streams.generator("classifier")
         )
