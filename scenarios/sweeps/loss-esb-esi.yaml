@@ -4,7 +4,7 @@ name: loss-esb-esi
 scenario: ../examples/dispersal-d1.yaml
 set:
   classifier.model: oracle
-  duration_s: 60
+  duration_s: 120          # with the oracle's 600-sample window, beliefs form after about 50 s
 grid:
   protocol.stack: [esb, esi]
   network.loss.p: [0.0, 0.1, 0.3]

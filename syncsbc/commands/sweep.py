@@ -55,7 +55,7 @@ def register(app: typer.Typer) -> None:
         store = ResultsStore(outcome.store, plan.metrics)
         if not quiet:
             console.print(
-                f"{outcome.ran - len(outcome.failures)} run, {outcome.skipped} already finished"
+                f"ran {outcome.ran - len(outcome.failures)}, {outcome.skipped} already finished"
                 f"{f', {len(outcome.failures)} failed' if outcome.failures else ''} -> "
                 f"{store.results_path}, {outcome.store / 'summary.csv'}", highlight=False,
             )

@@ -35,7 +35,6 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from ..errors import UserError
 from ..scenario import load_scenario, parse_override
-from ..scenario.load import format_validation_error
 
 #: Fields of summary.json that depend on the wall clock; everything else is deterministic.
 WALL_CLOCK_FIELDS = ("wall_time_s", "real_time_factor")
@@ -165,7 +164,16 @@ def read_run_set(path: Path, model: type[RunSet]) -> RunSet:
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        raise UserError(format_validation_error(exc), source=str(path)) from None
+        raise UserError(_one_line(exc), source=str(path)) from None
+
+
+def _one_line(exc: ValidationError) -> str:
+    """'field.path: what was expected' for the deepest error (union branch names left out)."""
+    errors = exc.errors()
+    err = max(errors, key=lambda e: len(e["loc"]))
+    loc = ".".join(str(p) for p in err["loc"] if not (isinstance(p, str) and "[" in p))
+    msg = "unknown key" if err["type"] == "extra_forbidden" else err["msg"].removeprefix("Value error, ")
+    return f"{loc}: {msg}" if loc else msg
 
 
 def _check_keys(run_set: RunSet, extra: list[str], source: str) -> None:
