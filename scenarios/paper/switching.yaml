@@ -1,0 +1,8 @@
+# Paper experiment: behavior switching C1 -> A1 -> D1, Delta per switch for PureSH, ESB and ESI.
+# Run it:  syncsbc sweep scenarios/paper/switching.yaml --workers 2   (or: syncsbc reproduce switching)
+name: switching
+scenario: base/switching.yaml
+grid:
+  protocol.stack: [pure_sh, esb, esi]
+seeds: 3
+metrics: [segments.1.start_s, segments.2.start_s, sync.segments.0.delta_s, sync.segments.1.delta_s, messages.sent]

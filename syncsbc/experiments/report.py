@@ -1,0 +1,193 @@
+"""``report.md`` and PNG figures (matplotlib Agg) from the results of the paper's experiments.
+
+One figure per experiment, mirroring the paper's: Stage-1 delay per strategy x behavior, Stage-2 Delta
+and messages per method x behavior, Delta per radius x size, Delta per switch, anomaly likelihood over
+time per robot, and Delta/messages against the network parameter for our own experiments. Bars and
+points are means over seeds with standard-error whiskers.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .paper import (CLAIMS, MEASURES, Result, Stat, Verdict, anomalous_robots, anomaly_series, judge_all, label,
+                    table)
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _bars(ax, groups: list[str], series: dict[str, list[Stat]], ylabel: str) -> None:
+    """Grouped bars: one group per x label, one bar per series, mean with s.e. whiskers."""
+    width = 0.8 / max(len(series), 1)
+    x = np.arange(len(groups))
+    for k, (name, stats) in enumerate(series.items()):
+        means = [s.mean if s.n else np.nan for s in stats]
+        ses = [s.se if s.n else 0.0 for s in stats]
+        ax.bar(x + (k - (len(series) - 1) / 2) * width, means, width, yerr=ses, capsize=3, label=name)
+    ax.set_xticks(x, groups)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+
+
+def _two_key(res: Result, measure: str) -> tuple[list[str], dict[str, list[Stat]]]:
+    """Groups along the second varied key, series along the first (e.g. behaviors x stacks)."""
+    keys = res.sweep.param_keys
+    tab = table(res.runs, keys, MEASURES[res.experiment.figure])
+    if len(keys) == 1:
+        return [res.experiment.name], {label(g[0]): [tab[g][measure]] for g in tab}
+    if not keys:
+        return [res.experiment.name], {"all": [next(iter(tab.values()))[measure]]}
+    xs = list(dict.fromkeys(g[1] for g in tab))
+    ss = list(dict.fromkeys(g[0] for g in tab))
+    empty = Stat(float("nan"), float("nan"), 0)
+    return [label(x) for x in xs], {label(s): [tab.get((s, x) + g_rest(tab, s, x), {}).get(measure, empty)
+                                               for x in xs] for s in ss}
+
+
+def g_rest(tab: dict, s: Any, x: Any) -> tuple:
+    """The remaining key values of the first group starting (s, x) (two-key tables give ())."""
+    for g in tab:
+        if g[:2] == (s, x):
+            return g[2:]
+    return ()
+
+
+def figure(res: Result, out: Path) -> Path | None:
+    """Draw the experiment's figure to ``out`` (PNG); None when it has no runs."""
+    if not res.runs:
+        return None
+    plt = _plt()
+    kind = res.experiment.figure
+    if kind == "anomaly":
+        return _anomaly_figure(res, out, plt)
+    if kind == "switching":
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        tab = table(res.runs, ["protocol.stack"], MEASURES["switching"])
+        stacks = [g[0] for g in tab]
+        _bars(ax, stacks, {f"switch {k}": [tab[(s,)][f"Delta switch {k} (s)"] for s in stacks] for k in (1, 2)},
+              "Delta per switch (s)")
+        ax.set_yscale("symlog", linthresh=0.1)
+    elif kind == "size_radius":
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        tab = table(res.runs, ["robots.count", "network.radius_m"], MEASURES["stage2"])
+        for n in dict.fromkeys(g[0] for g in tab):
+            pts = [(g[1], v["Delta (s)"]) for g, v in tab.items() if g[0] == n]
+            ax.errorbar([p[0] for p in pts], [p[1].mean for p in pts], yerr=[p[1].se for p in pts], marker="o",
+                        capsize=3, label=f"{n} robots")
+        ax.set_xlabel("radio radius (m)")
+        ax.set_ylabel("Delta (s)")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    else:
+        measures = ["|t_b - t_GT| (s)"] if kind == "stage1" else ["Delta (s)", "msgs until conv."]
+        fig, axes = plt.subplots(1, len(measures), figsize=(5.5 * len(measures), 3.5), squeeze=False)
+        for ax, m in zip(axes[0], measures):
+            groups, series = _two_key(res, m)
+            _bars(ax, groups, series, m)
+    fig.suptitle(res.experiment.title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def _anomaly_figure(res: Result, out: Path, plt) -> Path | None:
+    runs = [r for r in res.runs if r.dir is not None]
+    if not runs:
+        return None
+    fig, axes = plt.subplots(1, len(runs), figsize=(5.5 * len(runs), 3.5), squeeze=False)
+    for ax, run in zip(axes[0], runs):
+        centres, series = anomaly_series(run.dir)
+        bad = set(anomalous_robots(run.scenario))
+        for robot, values in series.items():
+            ax.plot(centres, values, lw=2.2 if robot in bad else 0.9, color=None if robot in bad else "0.6",
+                    label=f"robot {robot} (anomalous)" if robot in bad else None)
+        ax.set_title(f"{run.params.get('protocol.stack', '')}, seed {run.record['seed']}", fontsize=9)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("anomaly likelihood")
+        ax.set_ylim(-0.02, 1.02)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    fig.suptitle(res.experiment.title + " (grey: normal robots)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def markdown_table(res: Result) -> list[str]:
+    """One row per group of varied parameters: n runs and every measure's mean ± s.e."""
+    keys = res.sweep.param_keys
+    measures = MEASURES[res.experiment.figure]
+    tab = table(res.runs, keys, measures)
+    head = keys + ["runs"] + list(measures)
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for g, stats in tab.items():
+        n = max(s.n for s in stats.values()) if stats else 0
+        lines.append("| " + " | ".join([_cell(label(v)) for v in g] + [str(n)] +
+                                       [s.fmt(3 if "fraction" in m or "switched" in m or m == "concluded" or "quarter" in m
+                                              else 0 if "msgs" in m else 2) for m, s in stats.items()]) + " |")
+    return lines
+
+
+def write_report(results: dict[str, Result], out_dir: str | Path, *, quick: bool, wall_s: float,
+                 code_version: str, where: str) -> Path:
+    """Write ``out_dir/report.md`` and ``out_dir/figures/*.png``; returns the report's path."""
+    out = Path(out_dir)
+    figs = out / "figures"
+    figs.mkdir(parents=True, exist_ok=True)
+    verdicts: list[tuple[Any, Verdict]] = judge_all(results)
+    lines = [
+        "# SyncSBC: reproduction report", "",
+        f"Mode: **{'quick' if quick else 'full'}**"
+        + (" (every experiment shrunk to fit CI: one seed, oracle classifier where the bundled TCN is slow, "
+           "fewer grid points; numbers are a smoke check, not the reproduction)" if quick else "") + ".",
+        f"Code {code_version}; {sum(len(r.runs) for r in results.values())} runs on {where}; wall time {wall_s:.0f} s.",
+        "Rerun: `syncsbc reproduce" + (" --quick" if quick else "") + "` (docs/reproduce.md).", "",
+        "## Claims", "",
+        "| claim | paper | ours | verdict | why |", "|---|---|---|---|---|",
+    ]
+    for claim, v in verdicts:
+        lines.append(f"| {_cell(claim.text)} | {_cell(claim.paper)} | {_cell(v.ours)} | **{v.verdict}** | {_cell(v.why)} |")
+    for section, paper in (("Paper experiments", True), ("Beyond the paper", False)):
+        chosen = [r for r in results.values() if r.experiment.paper == paper]
+        if not chosen:
+            continue
+        lines += ["", f"## {section}"]
+        for res in chosen:
+            exp = res.experiment
+            lines += ["", f"### {exp.title}", "",
+                      f"Sweep `scenarios/paper/{exp.file}`, {len(res.runs)} of {len(res.sweep.specs)} runs finished"
+                      + (f", {res.failures} raised" if res.failures else "") + f"; store `{res.store}`.", ""]
+            lines += markdown_table(res)
+            png = figure(res, figs / f"{exp.name}.png")
+            if png is not None:
+                lines += ["", f"![{exp.title}](figures/{png.name})"]
+    lines += ["", "Means over seeds ± standard error (s.d./sqrt(n)); a single run shows its value. Delta counts "
+              "robots that never concluded at the end of the run (a lower bound). Per-run values: each store's "
+              "summary.csv and results.jsonl.", ""]
+    path = out / "report.md"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return path
+
+
+def claim_keys() -> list[str]:
+    """The keys of every claim, in report order."""
+    return [c.key for c in CLAIMS]
+
