@@ -561,14 +561,22 @@ def _switching(results: dict[str, Result]) -> Verdict:
     m = MEASURES["switching"]
     vals = {s: [pooled(runs, m[f"Delta switch {k} (s)"], protocol__stack=s).mean for k in (1, 2)]
             for s in ("pure_sh", "esb", "esi")}
+    made = {s: [pooled(runs, m[f"switched {k}"], protocol__stack=s).mean for k in (1, 2)] for s in vals}
     ours = "; ".join(f"{s} {_f(a)} s and {_f(b)} s" for s, (a, b) in vals.items())
+    short = [f"{s} {100 * a:.0f}%/{100 * b:.0f}%" for s, (a, b) in made.items() if min(a, b) < 1]
+    if short:
+        ours += " (robots that made switch 1/2: " + ", ".join(short) + "; the rest count at the end: lower bounds)"
     pure, esb, esi = vals["pure_sh"], vals["esb"], vals["esi"]
     finite = all(math.isfinite(x) for v in vals.values() for x in v)
     if not finite:
         return Verdict(ours, NOT, "a switch was never made in some run (see the switched columns)")
-    if max(esb) < 1 and max(esi) < 5 and min(pure) > 5 and min(pure) > max(esb + esi):
+    ordered = all(p > max(b, i) for p, b, i in zip(pure, esb, esi))
+    if max(esb) < 1 and max(esi) < 5 and min(pure) > 5 and ordered and not short:
         return Verdict(ours, REPRODUCED, "PureSH switches seconds apart; ESB within 1 s, ESI within 5 s, on both switches")
-    if all(p > max(b, i) for p, b, i in zip(pure, esb, esi)):
+    if ordered and max(esb) < 1 and max(esi) < 5 and short:
+        return Verdict(ours, PARTLY, "ESB and ESI as the paper; PureSH's unsynchronized switches split the swarm across "
+                                     "controllers, so some robots never made a switch and its Delta is far above 18/26 s")
+    if ordered:
         return Verdict(ours, PARTLY, "the ordering holds (PureSH loosest), the magnitudes differ")
     return Verdict(ours, NOT, "PureSH is not the loosest on every switch")
 

@@ -1,0 +1,145 @@
+"""syncsbc reproduce: measures, aggregation, claim rules, and a quick reproduce end to end."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import pytest
+
+from syncsbc.cli import main
+from syncsbc.experiments import paper
+
+
+def _run(params, summary, scenario=None, d=None):
+    return paper.Run({"params": params, "summary": summary, "seed": 0}, scenario or {}, d)
+
+
+def test_every_experiment_file_expands_full_and_quick():
+    for exp in paper.EXPERIMENTS.values():
+        full, quick = paper.build_sweep(exp), paper.build_sweep(exp, quick=True)
+        assert 0 < len(quick.specs) <= len(full.specs), exp.name
+        if exp.quick.set.get("classifier.model") == "oracle":
+            assert all(s.scenario["classifier"]["model"] == "oracle" for s in quick.specs)
+
+
+def test_every_claim_names_known_experiments():
+    for claim in paper.CLAIMS:
+        assert all(n in paper.EXPERIMENTS for n in claim.needs), claim.key
+
+
+def test_mean_se_ignores_nan_and_uses_sample_sd():
+    st = paper.mean_se([1.0, 3.0, float("nan"), None])
+    assert st.n == 2 and st.mean == 2.0
+    assert math.isclose(st.se, math.sqrt(2.0) / math.sqrt(2.0))
+    assert paper.mean_se([5.0]).se == 0.0
+    assert paper.mean_se([]).n == 0
+
+
+def test_switch_deltas_per_step_and_censoring():
+    summary = {
+        "sync": {"n_robots": 3},
+        "segments": [{"end_s": 50.0}, {"end_s": 90.0}, {"end_s": 100.0}],
+        "switches": [{"time_s": 50.0, "robot": 0, "step": 1}, {"time_s": 50.5, "robot": 1, "step": 1},
+                     {"time_s": 52.0, "robot": 2, "step": 1}, {"time_s": 90.0, "robot": 0, "step": 2},
+                     {"time_s": 91.0, "robot": 1, "step": 2}],
+    }
+    d1, d2 = paper.switch_deltas(summary, 3)
+    assert d1 == pytest.approx(2.0)
+    assert d2 == pytest.approx(10.0)  # robot 2 never switched: it enters at the end (100 s)
+    assert paper.switched_fraction(summary, 2) == pytest.approx(2 / 3)
+    assert math.isnan(paper.switch_deltas(dict(summary, switches=[]), 2)[0])
+
+
+def test_anomaly_series_and_final(tmp_path):
+    rows = ["time_s,robot,anomaly"]
+    for k in range(100):
+        t = k * 1.0
+        rows.append(f"{t},0,{min(1.0, t / 50):.3f}")
+        rows.append(f"{t},1,0.0")
+    (tmp_path / "beliefs.csv").write_text("\n".join(rows) + "\n")
+    centres, series = paper.anomaly_series(tmp_path, bin_s=10.0)
+    assert len(centres) == 10 and set(series) == {0, 1}
+    assert series[0][0] == pytest.approx(0.09, abs=1e-3) and series[0][-1] == pytest.approx(1.0)
+    scenario = {"duration_s": 100, "behavior": {"overrides": [{"robots": [0], "halted": True}]}}
+    run = _run({}, {}, scenario, tmp_path)
+    assert paper.anomaly_final(run, True) == pytest.approx(1.0)
+    assert paper.anomaly_final(run, False) == 0.0
+    verdict = paper._anomaly("x")({"x": paper.Result(None, None, tmp_path, [run])})
+    assert verdict.verdict == paper.REPRODUCED
+    flat = _run({}, {}, {"duration_s": 100, "behavior": {"overrides": [{"robots": [1], "halted": True}]}}, tmp_path)
+    assert paper._anomaly("x")({"x": paper.Result(None, None, tmp_path, [flat])}).verdict == paper.NOT
+
+
+def _stage2(deltas: dict[tuple[str, str], float], msgs: dict[str, int]):
+    runs = []
+    for (stack, ctrl), d in deltas.items():
+        runs.append(_run({"protocol.stack": stack, "behavior.schedule.0.controller": ctrl},
+                         {"sync": {"delta_s": d, "messages_until_convergence": {"state": msgs[stack]}, "n_robots": 8,
+                                   "concluded": 8}, "messages": {"sent": msgs[stack]}}))
+    return {"stage2": paper.Result(paper.EXPERIMENTS["stage2"], None, Path("."), runs)}
+
+
+def test_stage2_rules_follow_the_numbers():
+    good = _stage2({("pure_sh", c): 12.0 for c in "C1 A1 D1".split()}
+                   | {("esb", c): 0.2 for c in "C1 A1 D1".split()}
+                   | {("esi", c): v for c, v in zip("C1 A1 D1".split(), (0.3, 2.0, 0.4))},
+                   {"pure_sh": 1000, "esb": 900, "esi": 400})
+    assert paper._stage2_bound(good).verdict == paper.REPRODUCED  # ESI averages 0.9 s, every behavior < 5 s
+    slow = _stage2({("esb", "C1"): 0.2, ("esi", "C1"): 3.0, ("pure_sh", "C1"): 12.0}, {"pure_sh": 1, "esb": 2, "esi": 3})
+    assert paper._stage2_bound(slow).verdict == paper.PARTLY
+    assert paper._stage2_pure(good).verdict == paper.REPRODUCED
+    assert paper._stage2_messages(good).verdict == paper.REPRODUCED
+    assert paper._stage2_split(good).verdict == paper.REPRODUCED
+    bad = _stage2({(s, c): 6.0 for s in ("pure_sh", "esb", "esi") for c in ("C1", "A1", "D1")},
+                  {"pure_sh": 100, "esb": 900, "esi": 400})
+    assert paper._stage2_bound(bad).verdict == paper.NOT
+    assert paper._stage2_pure(bad).verdict == paper.NOT
+    assert paper._stage2_messages(bad).verdict == paper.NOT
+
+
+def test_claims_not_run_without_their_experiment():
+    verdicts = dict((c.key, v) for c, v in paper.judge_all({}))
+    assert verdicts["stage2-bound"].verdict == paper.NOT_RUN
+    assert verdicts["sbc"].verdict in (paper.REPRODUCED, paper.PARTLY, paper.NOT)
+
+
+def test_unknown_experiment_exits_2(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", "nonesuch", "--quick"])
+    assert exc.value.code == 2
+    assert "unknown experiment nonesuch" in capsys.readouterr().err
+
+
+def test_quick_reproduce_writes_report_figures_and_claims(tmp_path):
+    out = tmp_path / "rep"
+    names = ["stage2", "switching", "anomaly-halted"]
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", *names, "--quick", "--workers", "2", "--out", str(out), "--quiet"])
+    assert exc.value.code == 0
+    report = (out / "report.md").read_text()
+    for name in names:
+        png = out / "figures" / f"{name}.png"
+        assert png.is_file() and png.read_bytes()[:4] == b"\x89PNG", name
+        assert f"figures/{name}.png" in report
+    claims = report.split("## Claims", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in claims.splitlines() if line.startswith("| ") and not line.startswith("| claim")]
+    assert len(rows) == len(paper.CLAIMS)
+    by_text = {c.text: c for c in paper.CLAIMS}
+    ran = {c.key for c in paper.CLAIMS if c.needs and set(c.needs) <= set(names)}
+    for row in rows:
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", row)[1:-1]]
+        claim = by_text[cells[0].replace("\\|", "|")]
+        verdict = cells[3].strip("*")
+        assert verdict in (paper.REPRODUCED, paper.PARTLY, paper.NOT, paper.NOT_RUN)
+        if claim.key in ran:
+            assert verdict != paper.NOT_RUN and re.search(r"\d", cells[2]), row
+        elif claim.needs:
+            assert verdict == paper.NOT_RUN
+    # a rerun finds every run stored and simulates nothing
+    stored = {n: (out / n / "results.jsonl").read_bytes() for n in names}
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", *names, "--quick", "--out", str(out), "--quiet"])
+    assert exc.value.code == 0
+    assert {n: (out / n / "results.jsonl").read_bytes() for n in names} == stored
