@@ -13,10 +13,11 @@ from syncsbc.experiments.tune import DEFAULT_SPACES, belief_cost, load_tune
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ROOT / "scenarios" / "examples" / "dispersal-d1.yaml"
-# D1 converges (t_GT about 7.6 s) and, with a 40-sample window, beliefs form within 14 s.
+# D1 converges (t_GT about 9.3 s under the shipped bands, established 5 s later) and, with a 40-sample
+# window, beliefs form within 16 s.
 TINY = (f"name: tiny\nscenario: {BASE}\n"
         "set: {classifier.model: oracle, classifier.window: 40, classifier.stride: 10, protocol.alpha_ramp_steps: 0,"
-        " duration_s: 14}\nstrategies: [sample_hold]\ntrials: 3\n")
+        " duration_s: 16}\nstrategies: [sample_hold]\ntrials: 3\n")
 
 
 def tune(args, capsys):
@@ -99,10 +100,10 @@ def test_bad_tune_files_are_user_errors(tmp_path, extra, fragment):
 
 def test_tune_file_may_not_set_what_it_tunes(tmp_path):
     path = tmp_path / "t.yaml"
-    path.write_text(TINY.replace("duration_s: 14}", "duration_s: 14, protocol.stack: esb}"))
+    path.write_text(TINY.replace("duration_s: 16}", "duration_s: 16, protocol.stack: esb}"))
     with pytest.raises(UserError, match="protocol.stack: chosen by 'strategies'"):
         load_tune(path)
-    path.write_text(TINY.replace("duration_s: 14}", "duration_s: 14, protocol.tau: 0.5}"))
+    path.write_text(TINY.replace("duration_s: 16}", "duration_s: 16, protocol.tau: 0.5}"))
     with pytest.raises(UserError, match="protocol.tau: tuned"):
         load_tune(path)
     path.write_text(TINY)
@@ -112,7 +113,7 @@ def test_tune_file_may_not_set_what_it_tunes(tmp_path):
 
 def test_a_study_whose_runs_never_reach_t_gt_exits_2(tmp_path, capsys):
     path = tmp_path / "short.yaml"
-    path.write_text(TINY.replace("duration_s: 14", "duration_s: 3"))
+    path.write_text(TINY.replace("duration_s: 16", "duration_s: 3"))
     code, _, err = tune([path, "--out", tmp_path / "tune"], capsys)
     assert code == 2 and "t_GT" in err
 
