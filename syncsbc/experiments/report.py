@@ -8,13 +8,12 @@ points are means over seeds with standard-error whiskers.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .paper import (CLAIMS, MEASURES, Result, Stat, Verdict, anomalous_robots, anomaly_series, judge_all, label,
+from .paper import (MEASURES, Result, Stat, Verdict, anomalous_robots, anomaly_series, judge_all, label,
                     table)
 
 
@@ -42,26 +41,17 @@ def _bars(ax, groups: list[str], series: dict[str, list[Stat]], ylabel: str) -> 
 
 
 def _two_key(res: Result, measure: str) -> tuple[list[str], dict[str, list[Stat]]]:
-    """Groups along the second varied key, series along the first (e.g. behaviors x stacks)."""
-    keys = res.sweep.param_keys
-    tab = table(res.runs, keys, MEASURES[res.experiment.figure])
-    if len(keys) == 1:
-        return [res.experiment.name], {label(g[0]): [tab[g][measure]] for g in tab}
-    if not keys:
-        return [res.experiment.name], {"all": [next(iter(tab.values()))[measure]]}
+    """Bars for ``measure``: groups along the second varied key, one series per value of the first
+    (e.g. behaviors x stacks); further keys are pooled."""
+    keys = res.sweep.param_keys[:2]
+    tab = table(res.runs, keys, {measure: MEASURES[res.experiment.figure][measure]})
+    if len(keys) < 2:
+        return [res.experiment.name], {(label(g[0]) if g else "all"): [v[measure]] for g, v in tab.items()}
     xs = list(dict.fromkeys(g[1] for g in tab))
-    ss = list(dict.fromkeys(g[0] for g in tab))
+    series = list(dict.fromkeys(g[0] for g in tab))
     empty = Stat(float("nan"), float("nan"), 0)
-    return [label(x) for x in xs], {label(s): [tab.get((s, x) + g_rest(tab, s, x), {}).get(measure, empty)
-                                               for x in xs] for s in ss}
-
-
-def g_rest(tab: dict, s: Any, x: Any) -> tuple:
-    """The remaining key values of the first group starting (s, x) (two-key tables give ())."""
-    for g in tab:
-        if g[:2] == (s, x):
-            return g[2:]
-    return ()
+    return [label(x) for x in xs], {label(s): [tab[(s, x)][measure] if (s, x) in tab else empty for x in xs]
+                                    for s in series}
 
 
 def figure(res: Result, out: Path) -> Path | None:
@@ -185,9 +175,4 @@ def write_report(results: dict[str, Result], out_dir: str | Path, *, quick: bool
     path = out / "report.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
-
-
-def claim_keys() -> list[str]:
-    """The keys of every claim, in report order."""
-    return [c.key for c in CLAIMS]
 
