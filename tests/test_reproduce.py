@@ -143,3 +143,17 @@ def test_quick_reproduce_writes_report_figures_and_claims(tmp_path):
         main(["reproduce", *names, "--quick", "--out", str(out), "--quiet"])
     assert exc.value.code == 0
     assert {n: (out / n / "results.jsonl").read_bytes() for n in names} == stored
+
+
+def test_architecture_ranking_reads_compare_models_table(tmp_path):
+    from syncsbc.learn.compare import markdown_table
+
+    accs = {"tcn": 0.97, "cnn": 0.9, "gru": 0.93, "lstm": 0.91, "rnn": 0.6, "transformer": 0.95}
+    rows = [{"arch": a, "parameters": 1000, "accuracy": acc, "macro_f1": acc, "brier": 0.1, "ece": 0.05,
+             "windows": 10, "best_epoch": 1} for a, acc in accs.items()]
+    doc = tmp_path / "classifier.md"
+    doc.write_text("# text\n\n" + markdown_table(rows) + "\nmore\n")
+    ranking = paper.architecture_ranking(doc)
+    assert ranking[0] == ("tcn", 0.97) and ranking[-1] == ("rnn", 0.6) and len(ranking) == 6
+    doc.write_text(markdown_table(rows[:3]))
+    assert paper.architecture_ranking(doc) == []
