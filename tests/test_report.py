@@ -223,3 +223,17 @@ def test_cli_plot_render_and_errors(tmp_path, run_dir, capsys):
     assert ex.value.code == 2
     err = capsys.readouterr().err.strip()
     assert "run directory not found" in err and len(err.splitlines()) == 1
+
+
+def test_forward_fill_holds_each_robots_last_value():
+    import numpy as np
+
+    from syncsbc.report.plot import forward_fill
+
+    nan = np.nan
+    x = np.array([[nan, 1.0], [2.0, nan], [nan, nan], [3.0, 4.0]])
+    got = forward_fill(x)
+    np.testing.assert_array_equal(np.isnan(got[0]), [True, False])
+    np.testing.assert_array_equal(got[1:], [[2.0, 1.0], [2.0, 1.0], [3.0, 4.0]])
+    v = forward_fill(np.array([[[nan, nan]], [[0.2, 0.8]], [[nan, nan]]]))
+    np.testing.assert_array_equal(v[2, 0], [0.2, 0.8])

@@ -114,7 +114,11 @@ def _message_panels(axes, run: RunDir) -> None:
     lat = msgs.get("latency_s")
     if lat is not None and lat.dtype.kind == "f" and np.isfinite(lat).any():
         ok = np.isfinite(lat)
-        ax_lat.plot(t[ok], lat[ok] * 1e3, ".", ms=2, alpha=0.5, color="0.3")
+        ms = lat[ok] * 1e3
+        ax_lat.plot(t[ok], ms, ".", ms=2, alpha=0.5, color="0.3")
+        if np.ptp(ms) < 1e-3:  # a constant latency (up to float rounding): centre it in a 2 ms window
+            ax_lat.set_ylim(ms.mean() - 1.0, ms.mean() + 1.0)
+        ax_lat.ticklabel_format(axis="y", useOffset=False)
     else:
         ax_lat.text(0.5, 0.5, "no delivery latencies", transform=ax_lat.transAxes, ha="center", va="center")
     ax_lat.set_ylabel("latency (ms)", fontsize=8)
@@ -140,16 +144,50 @@ def belief_classes(beliefs) -> np.ndarray | None:
     return None
 
 
+def forward_fill(x: np.ndarray) -> np.ndarray:
+    """``x`` (T, ...) with every NaN replaced by the last finite value before it along time (axis 0).
+
+    Beliefs are step functions logged per robot at that robot's own event times, so on the run's
+    common time grid a robot's cell is empty between its rows: it holds its last value there.
+    """
+    x = np.array(x, dtype=float, copy=True)
+    if x.ndim == 0 or len(x) == 0:
+        return x
+    flat = x.reshape(len(x), -1)
+    have = np.isfinite(flat)
+    last = np.where(have, np.arange(len(x))[:, None], 0)
+    np.maximum.accumulate(last, axis=0, out=last)
+    filled = flat[last, np.arange(flat.shape[1])[None, :]]
+    started = np.maximum.accumulate(have, axis=0)
+    return np.where(started, filled, np.nan).reshape(x.shape)
+
+
+class _Filled:
+    """A beliefs Track whose float fields are forward-filled along time (see :func:`forward_fill`)."""
+
+    def __init__(self, track):
+        self.time_s, self.robots = track.time_s, track.robots
+        self.fields = {k: forward_fill(v) if v.dtype.kind == "f" else v for k, v in track.fields.items()}
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.fields
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.fields[name]
+
+
 def _belief_panels(axes, run: RunDir) -> None:
-    beliefs = run.beliefs
+    beliefs = _Filled(run.beliefs)
     ax_b, ax_p = axes
     classes = belief_classes(beliefs)
     t = beliefs.time_s
-    extent = (t[0], t[-1] if len(t) > 1 else t[0] + 1, len(beliefs.robots) - 0.5, -0.5) if len(t) else None
-    if classes is not None and extent is not None:
+    if classes is not None and len(t):
         cmap = ListedColormap([NO_BELIEF_COLOR, *(BEHAVIOR_COLORS[b] for b in BEHAVIORS)])
-        ax_b.imshow(classes.T + 1, aspect="auto", interpolation="nearest", cmap=cmap, vmin=0, vmax=len(BEHAVIORS),
-                    extent=extent)
+        t_edges = np.append(t, max(run.duration_s, t[-1]))  # each row holds until the next
+        r_edges = np.arange(len(beliefs.robots) + 1) - 0.5
+        ax_b.pcolormesh(t_edges, r_edges, classes.T + 1, cmap=cmap, vmin=-0.5, vmax=len(BEHAVIORS) + 0.5,
+                        shading="flat")
+        ax_b.set_ylim(r_edges[-1], r_edges[0])
         handles = [plt.Rectangle((0, 0), 1, 1, color=BEHAVIOR_COLORS[b]) for b in BEHAVIORS]
         ax_b.legend(handles, BEHAVIORS, fontsize=7, loc="upper right", ncol=3)
     ax_b.set_ylabel("belief per robot", fontsize=8)
