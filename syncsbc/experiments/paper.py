@@ -545,8 +545,9 @@ def _size_radius(results: dict[str, Result]) -> Verdict:
     sizes = sorted({r.params["robots.count"] for r in runs})
     by_r = {x: pooled(runs, delta_s, network__radius_m=x).mean for x in radii}
     by_n = {x: pooled(runs, delta_s, robots__count=x).mean for x in sizes}
+    done = {x: pooled(runs, concluded_fraction, robots__count=x).mean for x in sizes}
     ours = ("Delta by radius " + ", ".join(f"{x} m {_f(v)} s" for x, v in by_r.items()) +
-            "; by size " + ", ".join(f"{x} {_f(v)} s" for x, v in by_n.items()))
+            "; by size " + ", ".join(f"{x} {_f(v)} s ({100 * done[x]:.0f}% concluded)" for x, v in by_n.items()))
     radius_helps = by_r[radii[-1]] < by_r[radii[0]]
     size_helps = by_n[sizes[-1]] < by_n[sizes[0]]
     if radius_helps and size_helps:

@@ -117,6 +117,14 @@ def _anomaly_figure(res: Result, out: Path, plt) -> Path | None:
     return out
 
 
+def _shown(path: Path) -> str:
+    """``path`` relative to the working directory when it lies below it."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
 def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
@@ -148,7 +156,11 @@ def write_report(results: dict[str, Result], out_dir: str | Path, *, quick: bool
         f"Mode: **{'quick' if quick else 'full'}**"
         + (" (every experiment shrunk to fit CI: one seed, oracle classifier where the bundled TCN is slow, "
            "fewer grid points; numbers are a smoke check, not the reproduction)" if quick else "") + ".",
-        f"Code {code_version}; {sum(len(r.runs) for r in results.values())} runs on {where}; wall time {wall_s:.0f} s.",
+        f"Report by code {code_version}; runs by "
+        f"{', '.join(sorted({str(run.record.get('code_version')) for r in results.values() for run in r.runs})) or '-'}; "
+        f"{sum(len(r.runs) for r in results.values())} runs, whose own wall times sum to "
+        f"{sum(run.record.get('wall_time_s', 0.0) for r in results.values() for run in r.runs):.0f} s; this invocation "
+        f"took {wall_s:.0f} s on {where} (runs already in the stores are not rerun).",
         "Rerun: `syncsbc reproduce" + (" --quick" if quick else "") + "` (docs/reproduce.md).", "",
         "## Claims", "",
         "| claim | paper | ours | verdict | why |", "|---|---|---|---|---|",
@@ -164,7 +176,7 @@ def write_report(results: dict[str, Result], out_dir: str | Path, *, quick: bool
             exp = res.experiment
             lines += ["", f"### {exp.title}", "",
                       f"Sweep `scenarios/paper/{exp.file}`, {len(res.runs)} of {len(res.sweep.specs)} runs finished"
-                      + (f", {res.failures} raised" if res.failures else "") + f"; store `{res.store}`.", ""]
+                      + (f", {res.failures} raised" if res.failures else "") + f"; store `{_shown(res.store)}`.", ""]
             lines += markdown_table(res)
             png = figure(res, figs / f"{exp.name}.png")
             if png is not None:
