@@ -301,7 +301,7 @@ def _steps(run: Run) -> int:
 #: Measures per figure kind: column name -> per-run function.
 MEASURES: dict[str, dict[str, Callable[[Run], float]]] = {
     "stage1": {"|t_b - t_GT| (s)": formation_error_s, "early fraction": early_fraction},
-    "stage2": {"Delta (s)": delta_s, "concluded": concluded_fraction,
+    "stage2": {"t_GT (s)": lambda r: _num(r.summary.get("t_gt_s")), "Delta (s)": delta_s, "concluded": concluded_fraction,
                "msgs until conv.": messages_until_convergence, "msgs sent": messages_sent},
     "switching": {"Delta switch 1 (s)": lambda r: switch_deltas(r.summary, _steps(r))[0],
                   "Delta switch 2 (s)": lambda r: switch_deltas(r.summary, _steps(r))[1],
