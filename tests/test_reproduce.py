@@ -157,3 +157,14 @@ def test_architecture_ranking_reads_compare_models_table(tmp_path):
     assert ranking[0] == ("tcn", 0.97) and ranking[-1] == ("rnn", 0.6) and len(ranking) == 6
     doc.write_text(markdown_table(rows[:3]))
     assert paper.architecture_ranking(doc) == []
+
+
+def test_size_radius_counts_a_swarm_that_never_concluded_as_worst():
+    def run(n, radius, delta, concluded):
+        return _run({"robots.count": n, "network.radius_m": radius},
+                    {"t_gt_s": 20.0, "sync": {"delta_s": delta, "n_robots": n, "concluded": concluded}},
+                    {"duration_s": 120})
+    runs = [run(5, 0.5, 0.2, 5), run(5, 1.2, 0.2, 5), run(16, 0.5, None, 0), run(16, 1.2, 30.0, 12)]
+    v = paper._size_radius({"size-radius": paper.Result(None, None, Path("."), runs)})
+    assert v.verdict == paper.PARTLY and "a larger radius helps" in v.why  # 0.5 m scores (0.2 + 100) / 2
+    assert paper.delta_or_end_s(runs[2]) == 100.0

@@ -123,6 +123,17 @@ def delta_s(run: Run) -> float:
     return _num((run.summary.get("sync") or {}).get("delta_s"))
 
 
+def delta_or_end_s(run: Run) -> float:
+    """Delta (s), or the time from t_GT (from 0 without one) to the end of the run when no robot
+    concluded: the worst a run can score, so that a swarm that never synchronized does not drop out of
+    a mean."""
+    d = delta_s(run)
+    if math.isfinite(d):
+        return d
+    t_gt = run.summary.get("t_gt_s")
+    return float(run.scenario["duration_s"]) - (float(t_gt) if t_gt is not None else 0.0)
+
+
 def messages_until_convergence(run: Run) -> float:
     """Messages of every kind sent until the last robot concluded (until the end if not all did)."""
     counts = (run.summary.get("sync") or {}).get("messages_until_convergence") or {}
@@ -543,10 +554,10 @@ def _size_radius(results: dict[str, Result]) -> Verdict:
     runs = results["size-radius"].runs
     radii = sorted({r.params["network.radius_m"] for r in runs})
     sizes = sorted({r.params["robots.count"] for r in runs})
-    by_r = {x: pooled(runs, delta_s, network__radius_m=x).mean for x in radii}
-    by_n = {x: pooled(runs, delta_s, robots__count=x).mean for x in sizes}
+    by_r = {x: pooled(runs, delta_or_end_s, network__radius_m=x).mean for x in radii}
+    by_n = {x: pooled(runs, delta_or_end_s, robots__count=x).mean for x in sizes}
     done = {x: pooled(runs, concluded_fraction, robots__count=x).mean for x in sizes}
-    ours = ("Delta by radius " + ", ".join(f"{x} m {_f(v)} s" for x, v in by_r.items()) +
+    ours = ("Delta (no robot concluded: t_end - t_GT) by radius " + ", ".join(f"{x} m {_f(v)} s" for x, v in by_r.items()) +
             "; by size " + ", ".join(f"{x} {_f(v)} s ({100 * done[x]:.0f}% concluded)" for x, v in by_n.items()))
     radius_helps = by_r[radii[-1]] < by_r[radii[0]]
     size_helps = by_n[sizes[-1]] < by_n[sizes[0]]
