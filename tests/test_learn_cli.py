@@ -32,6 +32,8 @@ def test_train_then_evaluate(tmp_path, data, capsys):
     assert code == 0 and "accuracy" in out and "ECE(15 bins)" in out
     m = json.loads((tmp_path / "m.json").read_text())
     assert set(m) >= {"accuracy", "macro_f1", "brier", "ece", "confusion"} and m["windows"] > 0
+    code, _, err = _run(["evaluate", str(tmp_path / "m.pt"), str(data), "--variants-only"], capsys)
+    assert code == 2 and "no stream" in err  # the synthetic streams are no controller variants
 
 
 def test_user_errors_exit_2(tmp_path, data, capsys):

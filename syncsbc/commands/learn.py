@@ -46,9 +46,10 @@ def _csv(text: str | None) -> list[str] | None:
     return [t.strip() for t in text.split(",") if t.strip()] if text else None
 
 
-def _stream_filter(ds, controllers: list[str] | None, robots: list[int] | None) -> list[int] | None:
-    """Stream ids whose controller base name / swarm size is listed (None: all)."""
-    if controllers is None and robots is None:
+def _stream_filter(ds, controllers: list[str] | None, robots: list[int] | None,
+                   variants_only: bool = False) -> list[int] | None:
+    """Stream ids whose controller base name / swarm size is listed, optionally only variants (None: all)."""
+    if controllers is None and robots is None and not variants_only:
         return None
     keep = []
     for i, rec in enumerate(ds.manifest.get("streams", [])):
@@ -57,9 +58,12 @@ def _stream_filter(ds, controllers: list[str] | None, robots: list[int] | None) 
             continue
         if robots is not None and rec.get("n_robots") not in robots:
             continue
+        if variants_only and not rec.get("variant"):
+            continue
         keep.append(i)
     if not keep:
-        raise UserError("no stream of the dataset matches the --controllers / --robots filter", source="dataset")
+        raise UserError("no stream of the dataset matches the --controllers / --robots / --variants-only filter",
+                        source="dataset")
     return keep
 
 
@@ -154,6 +158,7 @@ def register(app: typer.Typer) -> None:
         stride: int = typer.Option(None, help="Window stride, samples (default: the checkpoint's)."),
         controllers: str = typer.Option(None, help="Score only these controllers' streams."),
         robots: str = typer.Option(None, help="Score only these swarm sizes."),
+        variants_only: bool = typer.Option(False, "--variants-only", help="Score only seeded controller variants."),
         json_out: Path = typer.Option(None, "--json", help="Also write the metrics as JSON here."),
     ) -> None:
         """Accuracy, macro F1, Brier, ECE (15 bins) and the confusion matrix on one split."""
@@ -171,7 +176,7 @@ def register(app: typer.Typer) -> None:
             raise UserError(f"dataset sampled at {ds.sample_rate_hz:g} Hz, model trained at "
                             f"{clf.sample_rate_hz:g} Hz", source=str(data))
         m = evaluate(clf, ds, split, stride=stride,
-                     streams=_stream_filter(ds, _csv(controllers), _ints(robots, "--robots")))
+                     streams=_stream_filter(ds, _csv(controllers), _ints(robots, "--robots"), variants_only))
         console = Console()
         console.print(f"{split}: {m.windows} windows of {clf.window} samples  accuracy {m.accuracy:.4f}  "
                       f"macro F1 {m.macro_f1:.4f}  Brier {m.brier:.4f}  ECE({ECE_BINS} bins) {m.ece:.4f}",

@@ -49,7 +49,7 @@ def compare_models(
             "best_epoch": res.best_epoch,
             "epochs_run": len(res.history),
             "train_windows_per_s": res.train_windows_per_s,
-            **{k: v for k, v in m.as_dict().items()},
+            **m.as_dict(),
         })
     if out_dir is not None:
         write_comparison(rows, base, out_dir)
