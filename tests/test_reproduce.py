@@ -26,7 +26,7 @@ def test_every_experiment_file_expands_full_and_quick():
 
 def test_every_claim_names_known_experiments():
     for claim in paper.CLAIMS:
-        assert all(n in paper.EXPERIMENTS for n in claim.needs), claim.key
+        assert all(n in paper.EXPERIMENTS for n in claim.needs + claim.optional), claim.key
 
 
 def test_mean_se_ignores_nan_and_uses_sample_sd():
@@ -168,3 +168,19 @@ def test_size_radius_counts_a_swarm_that_never_concluded_as_worst():
     v = paper._size_radius({"size-radius": paper.Result(None, None, Path("."), runs)})
     assert v.verdict == paper.PARTLY and "a larger radius helps" in v.why  # 0.5 m scores (0.2 + 100) / 2
     assert paper.delta_or_end_s(runs[2]) == 100.0
+
+
+def test_stage1_judges_tuned_parameters_when_they_were_run():
+    def run(stack, delay):
+        return _run({}, {"sync": {"t_gt": 10.0, "t_end": 90.0, "formation_delay_s": [delay, delay]}},
+                    {"protocol": {"stack": stack}})
+    default = [run("sample_hold", 20.0), run("averaging", 25.0), run("entropy", 5.0), run("variance", 30.0)]
+    tuned = [run("sample_hold", 2.0), run("averaging", 3.0), run("entropy", 4.0), run("variance", -1.0)]
+    only = {"stage1": paper.Result(None, None, Path("."), default)}
+    assert paper._stage1(only).verdict == paper.NOT
+    v = paper._stage1(dict(only, **{"stage1-tuned": paper.Result(None, None, Path("."), tuned)}))
+    # variance's early belief costs |-1| = 1 s < S&H's 2 s: the rule scores |t_b - t_GT|, early or late
+    assert v.verdict == paper.NOT and "variance" in v.why and "tuned" in v.ours
+    tuned[3] = run("variance", 9.0)
+    v = paper._stage1(dict(only, **{"stage1-tuned": paper.Result(None, None, Path("."), tuned)}))
+    assert v.verdict == paper.REPRODUCED

@@ -30,7 +30,7 @@ def register(app: typer.Typer) -> None:
 
         if list_:
             for e in EXPERIMENTS.values():
-                checks = [c.key for c in CLAIMS if e.name in c.needs]
+                checks = [c.key for c in CLAIMS if e.name in c.needs + c.optional]
                 typer.echo(f"{e.name:20s} {e.file:24s} {', '.join(checks) or '(beyond the paper)'}")
             return
         chosen = list(names) if names else list(EXPERIMENTS)

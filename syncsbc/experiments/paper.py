@@ -54,6 +54,8 @@ ORACLE = {"classifier.model": "oracle"}
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
     Experiment("stage1", "stage1.yaml", "Stage 1: belief-formation delay against t_GT", "stage1",
                Quick(1, ORACLE)),
+    Experiment("stage1-tuned", "stage1-tuned.yaml", "Stage 1 with parameters tuned by syncsbc tune", "stage1",
+               Quick(1, ORACLE)),
     Experiment("stage2", "stage2.yaml", "Stage 2: sync delay and messages", "stage2", Quick(1, ORACLE)),
     Experiment("size-radius", "size-radius.yaml", "Swarm size x radio radius (ESI, aggregation)", "size_radius",
                Quick(1, ORACLE, {"robots.count": [5, 16], "network.radius_m": [0.5, 1.2]})),
@@ -268,6 +270,8 @@ def label(value: Any) -> str:
     """A short cell text for a parameter value (a latency mapping by its mean or delay, in ms)."""
     if isinstance(value, tuple):
         d = dict(value)
+        if "stack" in d:
+            return str(d["stack"])
         if "mean_s" in d or "delay_s" in d:
             return f"{1000 * d.get('mean_s', d.get('delay_s', 0.0)):g} ms"
         return ", ".join(f"{k}={v}" for k, v in value)
@@ -417,6 +421,7 @@ class Claim:
     paper: str  #: the paper's number, as it states it
     needs: tuple[str, ...]
     judge: Callable[[dict[str, Result]], Verdict]
+    optional: tuple[str, ...] = ()  #: experiments the rule uses when they were run
 
 
 STACK, CTRL = "protocol.stack", "behavior.schedule.0.controller"
@@ -472,18 +477,31 @@ def architecture_ranking(doc: Path) -> list[tuple[str, float]]:
     return sorted(found.items(), key=lambda kv: -kv[1])
 
 
+def _stack(run: Run) -> str:
+    return str(run.scenario["protocol"]["stack"])
+
+
+def stage1_ranking(runs: list[Run]) -> list[tuple[str, Stat]]:
+    """Stage-1 strategies by pooled mean |t_b - t_GT| (behaviors and seeds pooled), lowest first."""
+    stacks = list(dict.fromkeys(_stack(r) for r in runs))
+    ranked = [(st, mean_se(formation_error_s(r) for r in runs if _stack(r) == st)) for st in stacks]
+    return sorted(ranked, key=lambda kv: kv[1].mean if math.isfinite(kv[1].mean) else math.inf)
+
+
 def _stage1(results: dict[str, Result]) -> Verdict:
-    runs = results["stage1"].runs
-    ranking = sorted(((s, pooled(runs, formation_error_s, protocol__stack=s)) for s in
-                      ("sample_hold", "averaging", "entropy", "variance")), key=lambda kv: (
-        kv[1].mean if math.isfinite(kv[1].mean) else math.inf))
-    ours = ", ".join(f"{s} {st.mean:.1f} s" for s, st in ranking)
+    ranking = stage1_ranking(results["stage1"].runs)
+    ours = "defaults: " + ", ".join(f"{s} {st.mean:.1f} s" for s, st in ranking)
+    tuned = results.get("stage1-tuned")
+    if tuned is not None and tuned.runs:  # the paper tuned each strategy; judge the tuned ones when run
+        ranking = stage1_ranking(tuned.runs)
+        ours += "; tuned: " + ", ".join(f"{s} {st.mean:.1f} s" for s, st in ranking)
+    which = "tuned" if tuned is not None and tuned.runs else "default"
     order = [s for s, _ in ranking]
     if order[:2] == ["sample_hold", "averaging"]:
-        return Verdict(ours, REPRODUCED, "mean |t_b - t_GT| pooled over behaviors and seeds ranks S&H first, averaging second")
+        return Verdict(ours, REPRODUCED, f"mean |t_b - t_GT| ({which} parameters) ranks S&H first, averaging second")
     if order[0] == "sample_hold":
-        return Verdict(ours, PARTLY, f"S&H lowest, but {order[1]} second")
-    return Verdict(ours, NOT, f"{order[0]} has the lowest mean |t_b - t_GT|, not S&H")
+        return Verdict(ours, PARTLY, f"S&H lowest ({which} parameters), but {order[1]} second")
+    return Verdict(ours, NOT, f"{order[0]} has the lowest mean |t_b - t_GT| with {which} parameters, not S&H")
 
 
 def _per_behavior(runs: list[Run], stack: str, fn=None) -> dict[str, Stat]:
@@ -612,7 +630,7 @@ def _anomaly(name: str) -> Callable[[dict[str, Result]], Verdict]:
 CLAIMS: list[Claim] = [
     Claim("sbc", "SBC > 95% accuracy on held-out test data; TCN best of the six architectures", "> 95%, TCN best", (), _sbc),
     Claim("stage1", "Stage 1: Sample-and-Hold has the lowest belief-formation delay against t_GT; Averaging next",
-          "S&H < Averaging < others", ("stage1",), _stage1),
+          "S&H < Averaging < others", ("stage1",), _stage1, ("stage1-tuned",)),
     Claim("stage2-bound", "Stage 2: ESB and ESI < 5 s sync delay on every behavior; < 1 s average in simulation",
           "< 5 s each, < 1 s average", ("stage2",), _stage2_bound),
     Claim("stage2-pure", "Agreement-only methods > 10 s sync delay", "> 10 s", ("stage2",), _stage2_pure),
