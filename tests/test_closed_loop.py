@@ -65,6 +65,7 @@ def test_switch_on_synchronized_belief():
         "behavior.schedule=[{controller: A1, until: {on_sync: own}}, {controller: D1}]",
     )
     switches = r.summary["switches"]
+    json.dumps(r.summary)  # plain JSON types all the way down (a results store writes it as is)
     robots = sorted({s["robot"] for s in switches if s["step"] == 1})
     assert robots == list(range(8)), switches
     times = [s["time_s"] for s in switches if s["step"] == 1]

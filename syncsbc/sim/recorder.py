@@ -103,6 +103,10 @@ class Recorder:
             "arena_w_m": world.width_m,
             "arena_h_m": world.height_m,
             "segments": [s.as_dict() for s in self.segments],
-            "switches": [{"time_s": s.time_s, "robot": s.robot, "step": s.step} for s in switches if s.time_s > 0 or s.step > 0],
+            "switches": [
+                {"time_s": float(s.time_s), "robot": int(s.robot), "step": int(s.step)}
+                for s in switches
+                if s.time_s > 0 or s.step > 0
+            ],
         }
         return RunResult(scenario=sc, summary=summary, metrics=metrics, robots=robots, tof=tof, segments=list(self.segments))

@@ -78,7 +78,7 @@ class BehaviorSchedule:
         self.step_of[robot] = step
         self.entered_s[robot] = time_s
         self.pending_s[robot] = np.inf
-        sw = Switch(float(time_s), robot, step)
+        sw = Switch(float(time_s), int(robot), int(step))
         self.switches.append(sw)
         log.append(sw)
 
