@@ -25,3 +25,7 @@ network:
   loss:
     model: bernoulli
     p: 0.1
+# The oracle classifier keeps this example near real time; with the bundled TCN (classifier.model:
+# builtin) 1000 robots classify ~735 windows per simulated second once their windows fill (27 s).
+classifier:
+  model: oracle
