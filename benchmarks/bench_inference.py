@@ -26,11 +26,11 @@ from syncsbc.learn.models import build_model
 from syncsbc.learn.synthetic import synthetic_stream
 
 
-def _classifier(arch: str, width: int, window: int, stride: int) -> Classifier:
+def _classifier(arch: str, width: int, window: int, stride: int, max_batch: int) -> Classifier:
     torch.manual_seed(0)
     model = build_model(arch, width=width).eval()
     header = make_header(model, window=window, stride=stride, sample_rate_hz=22.0, mean_m=0.7, std_m=0.4, training={})
-    return Classifier(Checkpoint(model, header), max_batch=4096)
+    return Classifier(Checkpoint(model, header), max_batch=max_batch)
 
 
 def _streams(n: int, length: int, rng: np.random.Generator) -> np.ndarray:
@@ -99,6 +99,8 @@ def main() -> None:
     ap.add_argument("--train-windows", type=int, default=256)
     ap.add_argument("--batch-size", type=int, default=64)
     ap.add_argument("--threads", type=int, default=None, help="torch intra-op threads (default: torch's).")
+    ap.add_argument("--max-batch", type=int, default=64,
+                    help="Chunk size of a flush's forward passes (the scenario's classifier.max_batch).")
     ap.add_argument("--quick", action="store_true", help="Width 16, window 120, 8 and 100 robots.")
     ap.add_argument("--json", default=None, help="Also write the results here.")
     a = ap.parse_args()
@@ -106,10 +108,12 @@ def main() -> None:
         a.width, a.window, a.robots, a.single_cap, a.train_windows = 16, 120, "8,100", 100, 128
     if a.threads:
         torch.set_num_threads(a.threads)
-    clf = _classifier(a.arch, a.width, a.window, stride=1)
-    res = {"arch": a.arch, "width": a.width, "window": a.window, "threads": torch.get_num_threads(),
+    clf = _classifier(a.arch, a.width, a.window, stride=1, max_batch=a.max_batch)
+    res = {"arch": a.arch, "width": a.width, "window": a.window, "max_batch": a.max_batch,
+           "threads": torch.get_num_threads(),
            "torch": torch.__version__, "inference": [], "training": None}
-    print(f"{a.arch} width {a.width}, window {a.window} samples, {torch.get_num_threads()} torch threads")
+    print(f"{a.arch} width {a.width}, window {a.window} samples, max batch {a.max_batch}, "
+          f"{torch.get_num_threads()} torch threads")
     print(f"{'robots':>7} {'batched win/s':>14} {'single win/s':>13} {'ratio':>7} {'max |diff|':>11}")
     inference(clf, 8, 8, 1)  # warm-up: first calls pay one-time kernel and allocator setup
     for n in (int(v) for v in a.robots.split(",")):

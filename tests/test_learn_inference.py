@@ -148,6 +148,6 @@ def test_scenario_section_defaults():
     from syncsbc.scenario import Scenario
 
     c = Scenario().classifier
-    assert (c.model, c.window, c.stride, c.max_batch) == ("builtin", None, None, 1024)
+    assert (c.model, c.window, c.stride, c.max_batch) == ("builtin", None, None, 64)
     with pytest.raises(ValueError):
         ClassifierConfig(bogus=1)

@@ -43,7 +43,7 @@ class WindowModel(Protocol):
 class Classifier:
     """A trained model ready for inference: normalises ToF windows and returns softmax probabilities."""
 
-    def __init__(self, checkpoint: Checkpoint, max_batch: int = 1024):
+    def __init__(self, checkpoint: Checkpoint, max_batch: int = 64):
         self.checkpoint = checkpoint
         self.model = checkpoint.model.eval()
         self.classes = checkpoint.classes
@@ -67,7 +67,7 @@ class Classifier:
         return out
 
 
-def load_classifier(model: str | Path = "builtin", max_batch: int = 1024) -> Classifier:
+def load_classifier(model: str | Path = "builtin", max_batch: int = 64) -> Classifier:
     """A :class:`Classifier` from a checkpoint path, or the bundled model for ``"builtin"``."""
     if str(model) == "builtin":
         if not BUILTIN_PATH.is_file():

@@ -64,7 +64,13 @@ class ClassifierConfig(Section):
     stride: int | None = Field(
         None, ge=1, description=f"Samples between a robot's windows. Default: the checkpoint's ({DEFAULT_STRIDE} for the oracle)."
     )
-    max_batch: int = Field(1024, ge=1, description="Most windows per forward pass; larger batches are chunked.")
+    max_batch: int = Field(
+        64, ge=1,
+        description=(
+            "Most windows per forward pass; a larger flush is chunked. On CPU, chunks of 1000 windows of the "
+            "width-128 TCN ran at 0.6x the one-at-a-time rate (memory), chunks of 16-64 at parity."
+        ),
+    )
     oracle: OracleConfig = Field(default_factory=OracleConfig)
 
     @field_validator("model")
