@@ -37,6 +37,17 @@ for _name in COMMAND_MODULES:
     importlib.import_module(f"syncsbc.commands.{_name}").register(app)
 
 
+def _click_exceptions() -> tuple[type, ...]:
+    """ClickException classes: click's own and the copy recent typer releases vendor."""
+    found = []
+    for module in ("click.exceptions", "typer._click.exceptions"):
+        try:
+            found.append(importlib.import_module(module).ClickException)
+        except (ImportError, AttributeError):
+            continue
+    return tuple(found)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the console script and ``python -m syncsbc``."""
     args = list(sys.argv[1:] if argv is None else argv)
@@ -55,10 +66,8 @@ def main(argv: list[str] | None = None) -> None:
     except typer.Abort:
         err.print("aborted")
         sys.exit(130)
-    except Exception as exc:  # click usage errors carry their own exit code (2)
-        import click
-
-        if isinstance(exc, click.ClickException):
+    except Exception as exc:  # click usage errors (bad option, unknown command) carry their own exit code (2)
+        if isinstance(exc, _click_exceptions()):
             exc.show()
             sys.exit(exc.exit_code)
         raise

@@ -155,3 +155,11 @@ def test_cli_passes_a_commands_exit_code_through(monkeypatch):
     with pytest.raises(SystemExit) as exc:
         main(["exit-three"])
     assert exc.value.code == 3
+
+
+def test_unknown_command_is_a_usage_error_not_a_traceback(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["nosuchcmd"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "No such command" in err and "Traceback" not in err
