@@ -23,7 +23,7 @@ import simpy
 
 from ..measure.bands import load_bands
 from ..measure.convergence import ConvergenceDetector
-from ..measure.metrics import METRIC_NAMES, swarm_metrics
+from ..measure.metrics import swarm_metrics
 from ..scenario import Scenario
 from .placement import initial_poses
 from .recorder import Recorder
@@ -60,7 +60,6 @@ class Simulation:
         self.next_read_s = self.streams.generator("sensor_phase").uniform(0.0, self.read_period_s, n)
         self.next_control_s = self.streams.generator("control_phase").uniform(0.0, self.control_period_s, n)
         self.tof_m = np.full(n, sc.sensor.range_m)
-        self.tof_time_s = np.full(n, -np.inf)
         self.detected = np.zeros(n, dtype=bool)
         self.cmd_v = np.zeros(n)
         self.cmd_w = np.zeros(n)
@@ -160,7 +159,6 @@ class Simulation:
         for listener in self.tof_listeners:
             listener(robots, times, d)
         self.tof_m[robots] = d
-        self.tof_time_s[robots] = times
         self.next_read_s[robots] = times + self.read_period_s
 
     def _physics(self, until_s: float, progress: ProgressFn | None):
@@ -169,7 +167,6 @@ class Simulation:
         last_progress = -1.0
         while True:
             now = k * dt
-            self.env_now = now
             switched = self.schedule.advance(now)
             if switched:
                 self._track_segments(now)
@@ -196,7 +193,7 @@ class Simulation:
             values = swarm_metrics(self.world.positions(), self.world.velocities(), self.world.width_m, self.world.height_m)
             if self._detector is not None:
                 self._detector.update(now, values)
-            rec.metrics(now, values, self.converged)
+            rec.metrics(now, values)
         if rec.robots_due(now):
             v, w = self.world.commanded()
             rec.robots(now, self.world.positions(), self.world.headings(), v, w, self.tof_m, self.detected)
@@ -235,4 +232,4 @@ def simulate(scenario: Scenario, progress: ProgressFn | None = None) -> RunResul
     return Simulation(scenario).run(progress)
 
 
-__all__ = ["Simulation", "simulate", "METRIC_NAMES"]
+__all__ = ["Simulation", "simulate"]

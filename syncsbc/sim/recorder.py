@@ -12,16 +12,29 @@ from ..scenario import Scenario
 from .result import RunResult, Segment
 
 
+class _Cadence:
+    """Sampling at a fixed period, checked at tick boundaries: due at the first tick at or after each sample time."""
+
+    def __init__(self, period_s: float):
+        self.period_s = period_s
+        self.next_s = 0.0
+
+    def due(self, now: float) -> bool:
+        if now + 1e-9 < self.next_s:
+            return False
+        missed = max(0, math.floor((now - self.next_s) / self.period_s + 1e-9))
+        self.next_s += self.period_s * (missed + 1)
+        return True
+
+
 class Recorder:
     """Append-only buffers, sampled at the tick boundaries the kernel passes in."""
 
     def __init__(self, scenario: Scenario, n: int):
         self.scenario = scenario
         self.n = n
-        self._metrics_period = 1.0 / scenario.metrics.rate_hz
-        self._robots_period = 1.0 / scenario.output.robots_rate_hz
-        self._next_metrics = 0.0
-        self._next_robots = 0.0
+        self._metrics_clock = _Cadence(1.0 / scenario.metrics.rate_hz)
+        self._robots_clock = _Cadence(1.0 / scenario.output.robots_rate_hz)
         self._metric_rows: list[list[float]] = []
         self._robot_blocks: list[np.ndarray] = []
         cap = int(math.ceil(scenario.duration_s * scenario.sensor.rate_hz)) + 2
@@ -33,21 +46,15 @@ class Recorder:
     # ------------------------------------------------------------------ due checks (tick granularity)
 
     def metrics_due(self, now: float) -> bool:
-        if now + 1e-9 >= self._next_metrics:
-            self._next_metrics += self._metrics_period * max(1, math.floor((now - self._next_metrics) / self._metrics_period + 1e-9) + 1)
-            return True
-        return False
+        return self._metrics_clock.due(now)
 
     def robots_due(self, now: float) -> bool:
-        if now + 1e-9 >= self._next_robots:
-            self._next_robots += self._robots_period * max(1, math.floor((now - self._next_robots) / self._robots_period + 1e-9) + 1)
-            return True
-        return False
+        return self._robots_clock.due(now)
 
     # ------------------------------------------------------------------ records
 
-    def metrics(self, now: float, values: dict[str, float], converged: bool) -> None:
-        self._metric_rows.append([now, *(values[k] for k in METRIC_NAMES), float(converged)])
+    def metrics(self, now: float, values: dict[str, float]) -> None:
+        self._metric_rows.append([now, *(values[k] for k in METRIC_NAMES)])
 
     def robots(self, now, pos, theta, v, w, tof, detected) -> None:
         block = np.empty((self.n, 9))
@@ -84,9 +91,10 @@ class Recorder:
 
     def result(self, *, wall_time_s: float, world, bands, switches) -> RunResult:
         sc = self.scenario
-        metrics = np.array(self._metric_rows, dtype=float).reshape(-1, 2 + len(METRIC_NAMES))
-        # The online flag turns on hold_s late; the file marks every sample from each segment's t_GT on.
-        metrics[:, -1] = segments_converged_mask(metrics[:, 0], [s.as_dict() for s in self.segments])
+        samples = np.array(self._metric_rows, dtype=float).reshape(-1, 1 + len(METRIC_NAMES))
+        # t_GT is established online hold_s late; the column marks every sample from each segment's t_GT on.
+        converged = segments_converged_mask(samples[:, 0], [s.as_dict() for s in self.segments])
+        metrics = np.column_stack([samples, converged])
         robots = np.concatenate(self._robot_blocks) if self._robot_blocks else np.empty((0, 9))
         tof = [(self._tof_t[i, : self._tof_len[i]].copy(), self._tof_d[i, : self._tof_len[i]].copy()) for i in range(self.n)]
         first = self.segments[0]

@@ -107,15 +107,12 @@ class BehaviorSchedule:
 
     def gains(self, now_s: float) -> np.ndarray:
         """(N, 4) array of each robot's (V_f, a_f, V_t, a_t) at ``now_s``; cached until a switch or override starts."""
-        key = (self._switch_count(), sum(now_s >= f for f, _, _ in self._overrides))
+        key = (len(self.switches), sum(now_s >= f for f, _, _ in self._overrides))
         if key != self._gains_key:
             ctrls = self.controllers(now_s)
             self._gains = np.array([[c.v_f_mps, c.omega_f_radps, c.v_t_mps, c.omega_t_radps] for c in ctrls])
             self._gains_key = key
         return self._gains
-
-    def _switch_count(self) -> int:
-        return len(self.switches)
 
     def commands(self, now_s: float, detected: np.ndarray, robots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(v m/s, omega rad/s) for ``robots`` given their ``detected`` flags."""
