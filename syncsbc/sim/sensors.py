@@ -48,6 +48,8 @@ KNN = 6
 _ALL_AT_ONCE = 16
 #: Noise draws buffered per robot (a speed knob; it does not change the numbers drawn).
 _NOISE_BLOCK = 256
+_NONE = np.array(-1, dtype=np.intp)  # "no robot seen", and 0 m: 0-d arrays, which numpy takes faster
+_ZERO = np.array(0.0)  # than Python numbers
 
 
 class TofSensor:
@@ -83,19 +85,27 @@ class TofSensor:
         L = self.range_m
         enc_mid = L * math.sqrt(max(0.25, 1.25 - math.cos(half)))
         self._ball_ahead, self._ball_r = (L / 2, enc_mid + r) if enc_mid < L else (0.0, L + r)
-        self._half_col = np.repeat([world.width_m / 2, world.height_m / 2], config.rays)[:, None]
+        self._size = np.array([world.width_m, world.height_m])[:, None, None]  # (2, 1, 1) arena, metres
         self._rngs = list(noise_rngs)
         self._frac, self._dropout, self._quantum = config.noise_frac, config.dropout_p, config.quantum_m
         self._noisy = config.noise_frac > 0 or config.dropout_p > 0
         n = world.n
-        self._zu = np.zeros((n, _NOISE_BLOCK, 2))
-        self._cursor = np.full(n, _NOISE_BLOCK, dtype=np.intp)  # all empty: filled on first read
+        # Robot i's noise block is rows i * _NOISE_BLOCK on: per sample, the gain 1 + noise_frac * z
+        # and the dropout uniform. _at[i] is its next row, _end[i] the row after its block.
+        self._gain_u = np.zeros((n * _NOISE_BLOCK, 2))
+        self._end = np.arange(1, n + 1) * _NOISE_BLOCK
+        self._at = self._end.copy()  # all used up: filled on the first read
+        self._safe = 0  # reads that cannot use up any robot's block (a lower bound)
         self._shape_index = {shape: i for i, shape in enumerate(world.shapes)}
         # True distances of the current tick (the world only changes when it steps).
         self._cache_step = -1
         self._cached = np.zeros(n, dtype=bool)
         self._dist = np.zeros(n)
         self._hit = np.zeros(n, dtype=np.intp)
+        self._all = np.arange(n)  # the index of "every robot" (small swarms)
+        # 0-d arrays: numpy takes them faster than Python floats.
+        self._range, self._q = np.array(self.range_m), np.array(self._quantum)
+        self._self_all = None  # _self_offsets(self._all), made on first use
 
     # ------------------------------------------------------------------ public API
     def read(self, robots: np.ndarray, return_hit: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
@@ -105,20 +115,22 @@ class TofSensor:
         range, a lost sample or a reading that came out at ``range_m`` (for robot-only detection).
         """
         idx = np.asarray(robots, dtype=np.intp).reshape(-1)
-        d, hit = self.true_distances(idx)  # fancy-indexed copies: safe to modify
-        L = self.range_m
         if idx.size == 0:
-            return (d, hit) if return_hit else d
+            return (np.zeros(0), np.zeros(0, dtype=np.intp)) if return_hit else np.zeros(0)
+        d, hit = self._true(idx)  # fancy-indexed copies: safe to modify
+        L = self._range
         if self._noisy:
-            zu = self._draw(idx)
-            d = np.maximum(np.where(d < L, d * (1.0 + self._frac * zu[:, 0]), L), 0.0)
+            gain_u = self._draw(idx)
+            noisy = d * gain_u[:, 0]
+            noisy[d >= L] = L  # nothing in range stays exactly range_m
+            d = np.maximum(noisy, _ZERO)
         if self._quantum > 0:
-            d = np.round(d / self._quantum) * self._quantum
+            d = np.rint(d / self._q) * self._q
         d = np.minimum(d, L)
         if self._dropout > 0:
-            d[zu[:, 1] < self._dropout] = L
+            d[gain_u[:, 1] < self._dropout] = L
         if return_hit:
-            return d, np.where(d < L, hit, -1)
+            return d, np.where(d < L, hit, _NONE)
         return d
 
     def true_distances(self, robots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -131,12 +143,16 @@ class TofSensor:
         idx = np.asarray(robots, dtype=np.intp).reshape(-1)
         if idx.size == 0:
             return np.zeros(0), np.zeros(0, dtype=np.intp)
+        return self._true(idx)
+
+    def _true(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """true_distances for a non-empty (m,) intp index array."""
         compute = self._pymunk_distances if self.backend == "pymunk" else self._numpy_distances
         fresh = self.world.steps != self._cache_step  # the world moved: forget the last tick's distances
         self._cache_step = self.world.steps
         if self.world.n <= _ALL_AT_ONCE:  # as cheap as a few: everyone at once, for the tick's later calls
             if fresh:
-                self._dist, self._hit = compute(np.arange(self.world.n))
+                self._dist, self._hit = compute(self._all)
         else:
             if fresh:
                 self._cached[:] = False
@@ -153,53 +169,99 @@ class TofSensor:
 
     # ------------------------------------------------------------------ noise
     def _draw(self, idx: np.ndarray) -> np.ndarray:
-        """(m, 2): a standard normal (noise) and a uniform in [0, 1) (dropout) per robot read."""
-        cur = self._cursor[idx]
-        if cur.max() >= _NOISE_BLOCK:
-            for i in idx[cur >= _NOISE_BLOCK].tolist():
-                g = self._rngs[i]
-                self._zu[i, :, 0] = g.standard_normal(_NOISE_BLOCK)
-                self._zu[i, :, 1] = g.random(_NOISE_BLOCK)
-                self._cursor[i] = 0
-            cur = self._cursor[idx]
-        self._cursor[idx] = cur + 1
-        return self._zu[idx, cur]
+        """(m, 2) per robot read: the noise gain ``1 + noise_frac * z`` (z standard normal) and a
+        uniform in [0, 1) for dropout, the next sample of each robot's own stream."""
+        if self._safe == 0:
+            self._refill()
+        self._safe -= 1
+        at = self._at[idx]
+        self._at[idx] = at + 1
+        return self._gain_u[at]
+
+    def _refill(self) -> None:
+        """Draw a new block for every robot whose block is used up (a block is used in order, so
+        when it is drawn does not change the numbers); afterwards every robot has a sample left."""
+        left = self._end - self._at
+        for i in np.flatnonzero(left == 0).tolist():
+            g = self._rngs[i]
+            rows = slice(i * _NOISE_BLOCK, (i + 1) * _NOISE_BLOCK)
+            self._gain_u[rows, 0] = 1.0 + self._frac * g.standard_normal(_NOISE_BLOCK)
+            self._gain_u[rows, 1] = g.random(_NOISE_BLOCK)
+            self._at[i] = rows.start
+            left[i] = _NOISE_BLOCK
+        self._safe = int(left.min())
 
     # ------------------------------------------------------------------ numpy backend
     # Arrays below keep the sensor axis (m) last and contiguous, and reduce over leading axes (rays,
     # candidates): numpy reduces short trailing axes many times slower.
     def _numpy_distances(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         world = self.world
-        L, r = self.range_m, world.radius_m
         pos = world.positions()
-        head = world.heading_vectors()[idx]  # (m, 2)
-        org = pos[idx] + r * head  # (m, 2) sensor positions
-        ox, oy = org.T
-        u = self._rot @ head.T  # (2 * rays, m): x components of every ray, then y components
-        ux, uy = u[: self._nrays], u[self._nrays :]
+        every = idx is self._all
+        head = world.heading_vectors() if every else world.heading_vectors()[idx]  # (m, 2)
+        org = (pos if every else pos[idx]) + world.radius_m * head  # (m, 2) sensor positions
+        org_t = org.T  # (2, m): x row, y row
+        # (2, rays, m): x components of every ray, then y components; ray k is the heading turned by offset k.
+        u = (self._rot @ head.T).reshape(2, self._nrays, idx.size)
         with np.errstate(divide="ignore", invalid="ignore"):
-            wall = self._wall_distances(org, u)
+            wall = self._wall_distances(org_t, u)
             if world.n * idx.size <= DENSE_MAX_PAIRS:
-                near, who = self._hits(idx, ox, oy, ux, uy, pos[:, 0][:, None], pos[:, 1][:, None])
-            elif world.n < KDTREE_MIN_ROBOTS:
-                near, who = self._hits_cone(idx, ox, oy, head, ux, uy, pos, wall)
+                near, who = self._hits_dense(idx, org_t, u, pos)
             else:
-                near, who = self._hits_pruned(idx, ox, oy, head, ux, uy, pos, wall)
-        cap = np.minimum(wall, L)
-        hit = np.where(near < cap, who, -1)
+                ox, oy = org_t
+                ux, uy = u
+                if world.n < KDTREE_MIN_ROBOTS:
+                    near, who = self._hits_cone(idx, ox, oy, head, ux, uy, pos, wall)
+                else:
+                    near, who = self._hits_pruned(idx, ox, oy, head, ux, uy, pos, wall)
+        cap = np.minimum(wall, self._range)
+        hit = np.where(near < cap, who, _NONE)
         return np.minimum(near, cap), hit
 
-    def _wall_distances(self, org: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def _wall_distances(self, org_t: np.ndarray, u: np.ndarray) -> np.ndarray:
         """(m,) distance from each sensor to the wall along its nearest ray, metres, at least 0.
 
-        ``org`` (m, 2) are the sensors, ``u`` (2 * rays, m) the ray x components, then y components.
+        ``org_t`` (2, m) are the sensors' x and y, ``u`` (2, rays, m) the rays' x and y components.
         A ray that starts beyond a face and points further out gives a negative value, clamped to 0.
         Call under ``np.errstate(divide="ignore", invalid="ignore")``.
         """
-        o = np.repeat(org.T, self._nrays, axis=0)  # (2 * rays, m), matching u
-        # Distance to the face ahead along each axis: (W - o) / u for u > 0, -o / u for u < 0.
-        t = (self._half_col * (1.0 + np.sign(u)) - o) / u  # +-inf or nan where u = 0
-        return np.maximum(np.fmin(t[: self._nrays], t[self._nrays :]).min(axis=0), 0.0)
+        # Distance to the face ahead along each axis: (W - o) / u for u > 0, -o / u for u < 0 and
+        # (W / 2 - o) / 0 (+-inf or nan) for u = 0: heaviside(u, 0.5) is 1, 0 and 0.5 in these cases.
+        t = (self._size * np.heaviside(u, 0.5) - org_t[:, None, :]) / u
+        return np.maximum(np.minimum.reduce(np.fmin(t[0], t[1]), axis=0), 0.0)
+
+    def _self_offsets(self, idx: np.ndarray) -> np.ndarray:
+        """(n, m): -radius**2, and inf at (idx[j], j) so that a sensor never sees its own robot."""
+        r = self.world.radius_m
+        off = np.full((self.world.n, idx.size), -(r * r))
+        off[idx, np.arange(idx.size)] = np.inf
+        return off
+
+    def _hits_dense(
+        self, idx: np.ndarray, org_t: np.ndarray, u: np.ndarray, pos: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Nearest body hit per sensor, every ray against every robot: (distance, robot index), inf
+        where none (the index is then meaningless). ``org_t`` (2, m) sensors, ``u`` (2, rays, m) rays.
+        The same arithmetic as :meth:`_hits` in fewer whole-array calls (at 8 robots the cost is per
+        call, not per robot). Call under ``np.errstate(invalid="ignore")``."""
+        d = pos.T.copy()[:, :, None] - org_t[:, None, :]  # (2, n, m) centre offsets (contiguous: faster)
+        sq = d * d
+        if idx is self._all:
+            if self._self_all is None:
+                self._self_all = self._self_offsets(idx)
+            off = self._self_all
+        else:
+            off = self._self_offsets(idx)
+        cc = sq[0] + sq[1] + off  # (n, m) squared centre distance minus r**2; inf for the sensor's own robot
+        b = d[:, None] * u[:, :, None]  # (2, rays, n, m)
+        b = b[0] + b[1]  # (rays, n, m) projections of the centres on every ray
+        t = b * b  # the entry distance b - sqrt(b**2 - cc), as in _entry
+        t -= cc
+        np.sqrt(t, out=t)  # nan where the ray's line misses the circle
+        np.subtract(b, t, out=t)
+        t = np.minimum.reduce(np.where(t >= 0, t, np.inf), axis=0)  # (n, m) nearest ray ahead
+        t[cc < 0] = 0.0  # sensor inside that body: blocked at 0
+        return np.minimum.reduce(t, axis=0), t.argmin(axis=0)
 
     def _hits(
         self,
@@ -210,27 +272,22 @@ class TofSensor:
         uy: np.ndarray,
         cx: np.ndarray,
         cy: np.ndarray,
-        cand: np.ndarray | None = None,
+        cand: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Nearest body hit per sensor: (distance, robot index), inf where none (the index is then
-        meaningless). ``cx``, ``cy`` (k, m) are the centres tested against sensor j's rays (column j):
-        every robot (k = n, index = row) or ``cand`` (k, m) robot indices. The sensor's own robot is
-        skipped. Call under ``np.errstate(invalid="ignore")``."""
+        """Nearest body hit per sensor among candidates: (distance, robot index), inf where none (the
+        index is then meaningless). ``cand`` (k, m) are the robots tested against sensor j's rays
+        (column j), centred at ``cx``, ``cy`` (k, m). The sensor's own robot is skipped. Call under
+        ``np.errstate(invalid="ignore")``."""
         r = self.world.radius_m
-        m = idx.size
-        cols = np.arange(m)
+        cols = np.arange(idx.size)
         dx, dy = cx - ox, cy - oy  # (k, m)
         cc = dx * dx + dy * dy - r * r  # squared centre distance minus squared radius
-        if cand is None:
-            cc[idx, cols] = np.inf  # never the robot itself
-        else:
-            cc[cand == idx] = np.inf
+        cc[cand == idx] = np.inf  # never the robot itself
         b = dx * ux[:, None, :] + dy * uy[:, None, :]  # (rays, k, m) projections on every ray
         t = _entry(b, cc).min(axis=0)  # (k, m) nearest ray
         t[cc < 0] = 0.0  # sensor inside that body: blocked at 0
         k = t.argmin(axis=0)
-        near = t[k, cols]
-        return near, (k if cand is None else cand[k, cols])
+        return t[k, cols], cand[k, cols]
 
     def _hits_cone(
         self,
