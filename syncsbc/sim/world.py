@@ -58,6 +58,8 @@ def limit_commands(
 def _limit(v: np.ndarray, w: np.ndarray, vmax: float, wmax: float, half_track: float) -> tuple[np.ndarray, np.ndarray]:
     aw = np.abs(w)
     wheel = np.abs(v) + aw * half_track  # = max(|v_l|, |v_r|)
+    if v.ndim == 1 and np.maximum.reduce(wheel, initial=0.0) <= vmax and np.maximum.reduce(aw, initial=0.0) <= wmax:
+        return v.copy(), w.copy()  # all within limits, where k below is exactly 1: the common case, cheaper
     k = np.minimum(vmax / np.maximum(wheel, vmax), wmax / np.maximum(aw, wmax))  # 1 when within limits
     return v * k, w * k
 
@@ -112,6 +114,7 @@ class World:
         self._noisy = self._noise.linear_std_mps > 0 or self._noise.angular_std_radps > 0
         self._limits = (robots.max_speed_mps, robots.max_omega_radps, robots.wheel_track_m / 2)
         self._batch = _HAVE_BATCH if use_batch is None else (use_batch and _HAVE_BATCH)
+        self._lead_s = DRIVE_LEAD_STEPS * self.dt_s  # how far ahead the drive aims, seconds
 
         space = pymunk.Space()
         space.iterations = physics.iterations
@@ -181,8 +184,10 @@ class World:
         )
         lay_set = _batch.get_body_layout(self._fields_set)
         self._set_stride = lay_set.float_stride
-        # Columns of a set record holding vx, vy, omega.
+        # Columns of a set record holding vx, vy, omega (adjacent: step() writes them as one slice).
         self._set_cols = (lay_set[F.VELOCITY][0], lay_set[F.VELOCITY][0] + 1, lay_set[F.ANGULAR_VELOCITY][0])
+        if self._set_cols != tuple(range(self._set_cols[0], self._set_cols[0] + 3)):  # pragma: no cover
+            raise RuntimeError(f"unexpected pymunk batch layout {self._set_cols}")
         self._buf = _batch.Buffer()
         self._set_buf = _batch.Buffer()
         self._ids_bytes = b""
@@ -198,6 +203,7 @@ class World:
         self._rows_other = np.setdiff1d(np.arange(len(ids)), body_rows + ctrl_rows)
         self._other_vel = np.zeros((self._rows_other.size, 3))
         self._records = np.zeros((len(ids), self._set_stride))
+        self._set_buf.set_float_buf(self._records.reshape(-1))  # a view: step() writes records in place
         self._n_space_bodies = len(self.space.bodies)
 
     # ------------------------------------------------------------------ commands and stepping
@@ -212,7 +218,7 @@ class World:
         w = np.asarray(omega_radps, dtype=float).reshape(-1)
         if v.shape != (self.n,) or w.shape != (self.n,):
             raise ValueError(f"commands must have shape ({self.n},), got {v.shape} and {w.shape}")
-        if not math.isfinite(float(v.sum() + w.sum())):
+        if not math.isfinite(np.add.reduce(v) + np.add.reduce(w)):
             raise ValueError("commands must be finite")
         if self._noisy:
             z = self._draw_noise()
@@ -235,23 +241,20 @@ class World:
         v = self._v_cmd
         # pymunk moves bodies with the velocity solved in the previous step, so the velocity solved now
         # moves the robot during the next step: aim it at the heading half way through that step.
-        mid = self._state[:, 0] + self._w_cmd * (DRIVE_LEAD_STEPS * self.dt_s)
+        mid = self._state[:, 0] + self._w_cmd * self._lead_s
         hx, hy = np.cos(mid), np.sin(mid)
         if self._batch:
             if len(self.space.bodies) != self._n_space_bodies:  # someone added or removed a body:
                 self._read_state()  # remap first, a short record buffer would be read past its end
-            rec, rc, rb = self._records, self._rows_ctrl, self._rows_body
+            rec, rc = self._records, self._rows_ctrl
             cx, cy, cw = self._set_cols
             rec[rc, cx] = v * hx
             rec[rc, cy] = v * hy
             rec[rc, cw] = self._w_cmd
-            rec[rb, cx] = self._vel[:, 0]  # robot bodies keep their own velocities
-            rec[rb, cy] = self._vel[:, 1]
-            rec[rb, cw] = self._omega
+            rec[self._rows_body, cx : cw + 1] = self._state[:, 3:6]  # robot bodies keep their own velocities
             if self._rows_other.size:
-                rec[self._rows_other[:, None], list(self._set_cols)] = self._other_vel
-            self._set_buf.set_float_buf(rec.reshape(-1))
-            _batch.set_space_bodies(self.space, self._fields_set, self._set_buf)
+                rec[self._rows_other, cx : cw + 1] = self._other_vel
+            _batch.set_space_bodies(self.space, self._fields_set, self._set_buf)  # _set_buf views rec
         else:
             vx, vy = (v * hx).tolist(), (v * hy).tolist()
             for ctrl, a, b, om in zip(self._controls, vx, vy, self._w_cmd.tolist()):
