@@ -231,3 +231,20 @@ def test_segments():
         seg["t_gt_s"] = tg
     mask = segments_converged_mask(t, segs)
     np.testing.assert_array_equal(mask, ((t >= 4) & (t < 12)) | (t >= 20))
+
+
+def test_named_shipped_bands_load_and_cover_the_three_behaviors():
+    from syncsbc.measure.bands import named_bands
+
+    assert {"robots-5", "robots-16"} <= set(named_bands())
+    for name in named_bands():
+        b = load_bands(f"builtin:{name}")
+        assert set(b.behaviors) >= {"aggregation", "cyclic_pursuit", "dispersal"}, name
+    # a bigger pile is looser: the 16-robot aggregation band admits more scatter than the 8-robot one
+    assert (load_bands("builtin:robots-16")["aggregation"].bands["scatter"].hi
+            > load_bands("builtin")["aggregation"].bands["scatter"].hi)
+
+
+def test_unknown_named_bands_is_a_one_line_user_error():
+    with pytest.raises(UserError, match="no shipped bands named 'robots-7'.*robots-16"):
+        load_bands("builtin:robots-7")

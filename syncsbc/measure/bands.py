@@ -187,10 +187,23 @@ def builtin_bands_text() -> str:
     return resources.files("syncsbc.measure").joinpath("default_bands.json").read_text(encoding="utf-8")
 
 
+def named_bands() -> list[str]:
+    """Names of the other shipped band sets (``builtin:NAME``), e.g. for other swarm sizes."""
+    folder = resources.files("syncsbc.measure").joinpath("bands")
+    return sorted(p.name[: -len(".json")] for p in folder.iterdir() if p.name.endswith(".json"))
+
+
 def load_bands(spec: str | Path) -> Bands:
-    """Bands from ``"builtin"`` (the shipped defaults) or a JSON file path; UserError if missing or invalid."""
+    """Bands from ``"builtin"`` (the shipped defaults), ``"builtin:NAME"`` (a shipped set of
+    :func:`named_bands`) or a JSON file path; UserError if missing or invalid."""
     if str(spec) == BUILTIN:
         return Bands.from_dict(json.loads(builtin_bands_text()), source="builtin bands")
+    if str(spec).startswith(BUILTIN + ":"):
+        name = str(spec)[len(BUILTIN) + 1:]
+        if name not in named_bands():
+            raise UserError(f"no shipped bands named {name!r} (shipped: {', '.join(named_bands())})", source="metrics.bands")
+        text = resources.files("syncsbc.measure").joinpath("bands", f"{name}.json").read_text(encoding="utf-8")
+        return Bands.from_dict(json.loads(text), source=f"builtin:{name} bands")
     path = Path(spec)
     if not path.is_file():
         raise UserError("bands file not found (give a path to a bands JSON, or 'builtin')", source=str(path))

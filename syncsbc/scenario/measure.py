@@ -11,7 +11,8 @@ class MetricsConfig(Section):
     rate_hz: float = Field(10.0, gt=0, description="Swarm-metric sampling rate, Hz.")
     bands: str = Field(
         "builtin",
-        description="Convergence bands: 'builtin' (shipped defaults) or a path to a bands JSON from 'syncsbc calibrate'.",
+        description="Convergence bands: 'builtin' (shipped defaults, 8 robots), 'builtin:NAME' (another shipped set, "
+        "e.g. builtin:robots-16; docs/metrics.md) or a path to a bands JSON from 'syncsbc calibrate'.",
     )
     hold_s: float | None = Field(
         None, gt=0, description="Override the bands' hold time: metrics must stay in band this long, seconds."
