@@ -195,7 +195,8 @@ class Onboard:
         return times, b, s
 
     def finish(self, result) -> None:
-        """Add messages.csv, beliefs.csv and the ``messages`` and ``sync`` summary blocks to ``result``."""
+        """Add messages.csv, beliefs.csv and the ``messages``, ``sync`` and ``groups`` summary blocks to ``result``."""
+        from ..measure.groups import group_series, groups_block
         from ..measure.messages import summarize
         from ..measure.sync import sync_metrics
 
@@ -224,5 +225,7 @@ class Onboard:
             blocks.append({"behavior": seg.behavior, "start_s": seg.start_s, **metrics})
         first = blocks[0] if blocks else {}
         result.summary["sync"] = {**first, "segments": blocks}
+        g_times, g_counts = group_series(result.robots, self.n, sc.network.radius_m)
+        result.summary["groups"] = groups_block(g_times, g_counts, sc.network.radius_m, first.get("t_gt") if first else None)
         if self.log.events:
             result.summary["robot_faults"] = [{"time_s": t, "robot": r, "event": e} for t, r, e in self.log.events]
