@@ -59,10 +59,32 @@ def swarm_metrics_series(
 def swarm_metrics(
     positions: np.ndarray, velocities: np.ndarray, arena_w_m: float, arena_h_m: float
 ) -> dict[str, float]:
-    """All metrics for one sample: positions (N, 2) metres, velocities (N, 2) m/s -> name -> value."""
+    """All metrics for one sample: positions (N, 2) metres, velocities (N, 2) m/s -> name -> value.
+
+    The arithmetic of :func:`swarm_metrics_series` on one sample (the same values, bit for bit), in
+    fewer numpy calls: the kernel takes a sample every few ticks.
+    """
     x = np.asarray(positions, dtype=float)
     v = np.asarray(velocities, dtype=float)
-    if x.ndim != 2:
-        raise ValueError(f"positions must be (N, 2); got {x.shape}")
-    series = swarm_metrics_series(x[None], v[None], arena_w_m, arena_h_m)
-    return {name: float(series[name][0]) for name in METRIC_NAMES}
+    if x.ndim != 2 or x.shape[-1] != 2 or v.shape != x.shape:
+        raise ValueError(f"positions and velocities must both be (N, 2); got {x.shape} and {v.shape}")
+    n = x.shape[0]
+    if n == 0:
+        raise ValueError("swarm metrics need at least one robot")
+    r = half_diagonal_m(arena_w_m, arena_h_m)
+    add = np.add.reduce  # a mean below is add.reduce / n, as in ndarray.mean
+
+    rel = x - add(x, axis=0) / n  # (N, 2), metres from the centroid
+    rx, ry = rel[:, 0], rel[:, 1]
+    vx, vy = v[:, 0], v[:, 1]
+    dist = np.hypot(rx, ry)
+    cross = vx * ry - vy * rx
+    safe = np.where(dist > 0, dist, 1.0)
+    tangential = np.where(dist > 0, cross / safe, 0.0)
+    return {
+        "scatter": float(add(dist**2) / (r**2 * n)),
+        "radial_variance": float(add((dist - add(dist) / n) ** 2) / (r**2 * n)),
+        "average_speed": float(add(np.hypot(vx, vy)) / n),
+        "angular_momentum": float(add(cross) / (r * n)),
+        "group_rotation": float(add(tangential) / n),
+    }
