@@ -120,14 +120,18 @@ class Simulation:
         # Each robot has at most one read and one control update in this interval.
         read_due = self.next_read_s < t1
         ctrl_due = self.next_control_s < t1
-        early = ctrl_due & read_due & (self.next_control_s < self.next_read_s)
-        if early.any():
-            self._control(np.flatnonzero(early))
-        if read_due.any():
-            self._read(np.flatnonzero(read_due))
-        late = ctrl_due & ~early
-        if late.any():
-            self._control(np.flatnonzero(late))
+        early = ctrl_due & read_due
+        early &= self.next_control_s < self.next_read_s
+        robots = early.nonzero()[0]
+        if robots.size:
+            self._control(robots)
+        robots = read_due.nonzero()[0]
+        if robots.size:
+            self._read(robots)
+        ctrl_due ^= early  # the late ones: early ones are due too
+        robots = ctrl_due.nonzero()[0]
+        if robots.size:
+            self._control(robots)
 
     def _sense_and_control_general(self, t1: float) -> None:
         """The same for any rates: repeat until nothing is due, earliest event of each robot first."""

@@ -70,13 +70,12 @@ class Recorder:
 
     def tof(self, robots: np.ndarray, times: np.ndarray, d: np.ndarray) -> None:
         idx = self._tof_len[robots]
-        over = idx >= self._tof_t.shape[1]
-        if over.any():  # rate rounding: grow once
+        if np.maximum.reduce(idx) >= self._tof_t.shape[1]:  # rate rounding: grow once
             self._tof_t = np.pad(self._tof_t, ((0, 0), (0, 16)), constant_values=np.nan)
             self._tof_d = np.pad(self._tof_d, ((0, 0), (0, 16)), constant_values=np.nan)
         self._tof_t[robots, idx] = times
         self._tof_d[robots, idx] = d
-        self._tof_len[robots] += 1
+        self._tof_len[robots] = idx + 1
 
     def start_segment(self, now: float, step: int, schedule) -> None:
         ctrl = schedule.steps[step]

@@ -48,6 +48,9 @@ class BehaviorSchedule:
         self.switches: list[Switch] = [Switch(0.0, i, 0) for i in range(n)]
         self._gains_key: tuple | None = None
         self._gains = np.zeros((n, 4))
+        # Per robot, (v, omega) for detected = False and True, picked by fancy indexing with the flag.
+        self._v_by_flag = np.zeros((n, 2))
+        self._w_by_flag = np.zeros((n, 2))
         self._overrides = [
             (ov.from_s, np.array(ov.robots, dtype=int), HALTED if ov.halted else resolve_controller(ov.controller))
             for ov in config.overrides
@@ -107,18 +110,20 @@ class BehaviorSchedule:
 
     def gains(self, now_s: float) -> np.ndarray:
         """(N, 4) array of each robot's (V_f, a_f, V_t, a_t) at ``now_s``; cached until a switch or override starts."""
-        key = (len(self.switches), sum(now_s >= f for f, _, _ in self._overrides))
+        key = (len(self.switches), sum(now_s >= f for f, _, _ in self._overrides) if self._overrides else 0)
         if key != self._gains_key:
             ctrls = self.controllers(now_s)
             self._gains = np.array([[c.v_f_mps, c.omega_f_radps, c.v_t_mps, c.omega_t_radps] for c in ctrls])
+            self._v_by_flag = np.ascontiguousarray(self._gains[:, 0::2])
+            self._w_by_flag = np.ascontiguousarray(self._gains[:, 1::2])
             self._gains_key = key
         return self._gains
 
     def commands(self, now_s: float, detected: np.ndarray, robots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(v m/s, omega rad/s) for ``robots`` given their ``detected`` flags."""
-        g = self.gains(now_s)[robots]
-        d = np.asarray(detected, dtype=bool)
-        return np.where(d, g[:, 2], g[:, 0]), np.where(d, g[:, 3], g[:, 1])
+        self.gains(now_s)
+        flag = np.asarray(detected, dtype=bool).view(np.uint8)  # 0 or 1: the column of each robot
+        return self._v_by_flag[robots, flag], self._w_by_flag[robots, flag]
 
     def behavior_of_step(self, step: int) -> str | None:
         return self.steps[step].behavior
