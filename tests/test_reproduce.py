@@ -184,3 +184,65 @@ def test_stage1_judges_tuned_parameters_when_they_were_run():
     tuned[3] = run("variance", 9.0)
     v = paper._stage1(dict(only, **{"stage1-tuned": paper.Result(None, None, Path("."), tuned)}))
     assert v.verdict == paper.REPRODUCED
+
+
+def test_stage1_why_names_the_window_and_the_ewma_diagnostic():
+    scen = {"protocol": {"stack": "x"}, "classifier": {"window": None}, "sensor": {"rate_hz": 22.0}}
+
+    def run(stack, delay, t_gt=10.0):
+        return _run({"protocol.stack": stack}, {"t_gt_s": t_gt, "sync": {"t_gt": t_gt, "t_end": 90.0,
+                                                                        "formation_delay_s": [delay, delay]}}, scen)
+    default = [run("sample_hold", 20.0), run("averaging", 25.0), run("entropy", 5.0), run("variance", 30.0)]
+    first = [run("sample_hold", 6.0), run("averaging", 6.5), run("entropy", 6.0), run("variance", 6.2)]
+    v = paper._stage1({"stage1": paper.Result(None, None, Path("."), default),
+                       "stage1-ewma-first": paper.Result(None, None, Path("."), first)})
+    assert v.verdict == paper.NOT
+    assert "27.3 s after boot" in v.why and "after t_GT in 100% of the runs" in v.why
+    assert "within 0.5 s of each other" in v.why and "first prediction: sample_hold 6.0 s" in v.ours
+
+
+def test_split_claim_reads_radio_groups_and_size_radius_evidence():
+    runs = []
+    for stack in ("pure_sh", "esb", "esi"):
+        for ctrl, d in (("C1", 0.3), ("A1", 0.4), ("D1", 0.6)):
+            runs.append(_run({"protocol.stack": stack, "behavior.schedule.0.controller": ctrl},
+                             {"sync": {"delta_s": d, "n_robots": 8, "concluded": 8,
+                                       "messages_until_convergence": {"s": 1}}, "messages": {"sent": 1},
+                              "groups": {"mean": 1.0 if ctrl != "D1" else 1.5}}))
+    sr = [_run({"protocol.stack": "esi", "behavior.schedule.0.controller": "D1", "network.radius_m": 0.3},
+               {"t_gt_s": 10.0, "sync": {"delta_s": 9.0, "n_robots": 8, "concluded": 8}, "groups": {"mean": 2.5}},
+               {"duration_s": 120}),
+          _run({"protocol.stack": "esi", "behavior.schedule.0.controller": "D1", "network.radius_m": 1.2},
+               {"t_gt_s": 10.0, "sync": {"delta_s": 1.0, "n_robots": 8, "concluded": 8}, "groups": {"mean": 1.0}},
+               {"duration_s": 120})]
+    results = {"stage2": paper.Result(None, None, Path("."), runs),
+               "size-radius": paper.Result(None, None, Path("."), sr)}
+    v = paper._stage2_split(results)
+    assert v.verdict == paper.NOT and "one radio group" in v.why
+    assert "aggregation 1.00" in v.ours and "dispersal 1.50" in v.ours
+    assert "1 ESI runs, dispersal" in v.why and "9.00 s against 1.00 s" in v.why
+
+
+def test_halted_anomaly_why_quotes_own_belief_and_oracle_diagnostic(tmp_path):
+    agree, flagged = tmp_path / "agree", tmp_path / "flagged"
+    for d, anomaly in ((agree, 0.0), (flagged, 0.9)):
+        d.mkdir()
+        rows = ["time_s,robot,P_dispersal,anomaly"]
+        rows += [f"{t},{r},0.99,{anomaly if r == 3 else 0.0}" for t in range(100) for r in (0, 3)]
+        (d / "beliefs.csv").write_text("\n".join(rows) + "\n")
+    scen = {"duration_s": 100, "behavior": {"overrides": [{"robots": [3], "halted": True}]}}
+    summary = {"behavior": "dispersal"}
+    results = {"a": paper.Result(None, None, tmp_path, [_run({}, summary, scen, agree)]),
+               "b": paper.Result(None, None, tmp_path, [_run({}, summary, scen, flagged)])}
+    v = paper._anomaly("a", "b")(results)
+    assert v.verdict == paper.NOT and "P = 0.99" in v.why and "ends at 0.90 against 0.00" in v.why
+
+
+def test_pure_sh_why_quotes_the_belief_spread():
+    runs = []
+    for stack, d in (("pure_sh", 3.0), ("esb", 0.3), ("esi", 0.4)):
+        runs.append(_run({"protocol.stack": stack, "behavior.schedule.0.controller": "A1"},
+                         {"sync": {"delta_s": d, "t_b": [40.0, 41.5, None], "n_robots": 3, "concluded": 3}},
+                         {"control": {"boot_jitter_s": 0.5}}))
+    v = paper._stage2_pure({"stage2": paper.Result(None, None, Path("."), runs)})
+    assert v.verdict == paper.PARTLY and "1.5 s apart" in v.why and "over 0.5 s" in v.why

@@ -43,6 +43,8 @@ class Experiment:
     quick: Quick = field(default_factory=Quick)
     keep_runs: bool = False  #: the measures need the run directories (beliefs.csv)
     paper: bool = True  #: False for our own experiments beyond the paper
+    group: tuple[str, ...] = ()  #: the varied keys the report's table groups by (default: all; others pooled)
+    about: str = ""  #: a sentence under the title: what the experiment is for (a diagnostic names the claim)
 
     @property
     def path(self) -> Path:
@@ -56,13 +58,26 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
                Quick(1, ORACLE)),
     Experiment("stage1-tuned", "stage1-tuned.yaml", "Stage 1 with parameters tuned by syncsbc tune", "stage1",
                Quick(1, ORACLE)),
+    Experiment("stage1-ewma-first", "stage1-ewma-first.yaml",
+               "Stage 1 with P started at the first prediction (diagnostic)", "stage1", Quick(1, ORACLE),
+               about="Why the Stage-1 ranking differs from the paper's: the same runs as Stage 1 with one change, "
+                     "the EWMA starts at the first prediction instead of at zero."),
     Experiment("stage2", "stage2.yaml", "Stage 2: sync delay and messages", "stage2", Quick(1, ORACLE)),
-    Experiment("size-radius", "size-radius.yaml", "Swarm size x radio radius (ESI, aggregation)", "size_radius",
-               Quick(1, ORACLE, {"robots.count": [5, 16], "network.radius_m": [0.5, 1.2]})),
+    Experiment("size-radius", "size-radius.yaml", "Swarm size x radio radius (ESB and ESI; 3 behaviors x 3 placements)",
+               "size_radius",
+               Quick(1, dict(ORACLE, duration_s=60), {"network.radius_m": [0.3, 1.2], "protocol.stack": ["esi"],
+                                                      "behavior.schedule.0.controller": ["A1"]}),
+               group=("robots.count", "network.radius_m", "protocol.stack")),
     Experiment("switching", "switching.yaml", "Behavior switching C1 -> A1 -> D1", "switching",
                Quick(1, dict(ORACLE, duration_s=200))),
     Experiment("anomaly-halted", "anomaly-halted.yaml", "Anomaly scenario 1: one halted robot (3) in dispersal",
                "anomaly", Quick(1, ORACLE, {"protocol.stack": ["esb"]}), keep_runs=True),
+    Experiment("anomaly-halted-oracle", "anomaly-halted-oracle.yaml",
+               "Anomaly scenario 1 with the oracle classifier (diagnostic)", "anomaly",
+               Quick(1, {}, {"protocol.stack": ["esb"]}), keep_runs=True,
+               about="Why scenario 1 does not reproduce with the bundled TCN: the same runs with the oracle "
+                     "classifier, which knows no behavior for the halted robot and so gives it uninformative "
+                     "predictions, as a classifier that does not recognise its history would."),
     Experiment("anomaly-controller", "anomaly-controller.yaml",
                "Anomaly scenario 2: robots 0 and 5 on A1 among C1", "anomaly",
                Quick(1, {}, {"protocol.stack": ["esb"]}), keep_runs=True),
@@ -170,6 +185,17 @@ def early_fraction(run: Run) -> float:
 
     cost = belief_cost(run.summary, early_weight=1.0, miss_penalty_s=0.0)
     return cost.early / cost.robots if cost.robots else float("nan")
+
+
+def belief_spread_s(run: Run) -> float:
+    """Latest minus earliest first correct internal belief t_b over the robots that formed one (s)."""
+    t_b = [t for t in (run.summary.get("sync") or {}).get("t_b") or [] if t is not None]
+    return float(max(t_b) - min(t_b)) if len(t_b) > 1 else float("nan")
+
+
+def groups_mean(run: Run) -> float:
+    """Mean number of radio groups (connected components at the nominal radius) after t_GT."""
+    return _num((run.summary.get("groups") or {}).get("mean"))
 
 
 def switch_deltas(summary: dict[str, Any], n_steps: int) -> list[float]:
@@ -317,7 +343,8 @@ def _steps(run: Run) -> int:
 MEASURES: dict[str, dict[str, Callable[[Run], float]]] = {
     "stage1": {"|t_b - t_GT| (s)": formation_error_s, "early fraction": early_fraction},
     "stage2": {"t_GT (s)": lambda r: _num(r.summary.get("t_gt_s")), "Delta (s)": delta_s, "concluded": concluded_fraction,
-               "msgs until conv.": messages_until_convergence, "msgs sent": messages_sent},
+               "msgs until conv.": messages_until_convergence, "msgs sent": messages_sent,
+               "radio groups": groups_mean},
     "switching": {"Delta switch 1 (s)": lambda r: switch_deltas(r.summary, _steps(r))[0],
                   "Delta switch 2 (s)": lambda r: switch_deltas(r.summary, _steps(r))[1],
                   "switched 1": lambda r: switched_fraction(r.summary, 1),
@@ -442,8 +469,13 @@ def _sbc(_results: dict[str, Result]) -> Verdict:
         best = ranking[0][0]
         ours = f"TCN test accuracy {acc:.3f}; best of six: {best} ({ranking[0][1]:.3f})"
         ok = acc > 0.95 and best == "tcn"
-        return Verdict(ours, REPRODUCED if ok else PARTLY if acc > 0.95 else NOT,
-                       "from the bundled model card and docs/classifier.md's comparison table")
+        if ok:
+            return Verdict(ours, REPRODUCED, "from the bundled model card and docs/classifier.md's comparison table")
+        top = ", ".join(f"{name} {a:.3f}" for name, a in ranking[:3])
+        return Verdict(ours, PARTLY if acc > 0.95 else NOT,
+                       f"> 95% holds; the top three ({top}) lie within {100 * (ranking[0][1] - ranking[2][1]):.1f} "
+                       "points after the same short training from one seed on 216 correlated streams, so 'TCN best' "
+                       "is not settled by our data (docs/classifier.md)")
     return Verdict(f"TCN test accuracy {acc:.3f}", PARTLY if acc > 0.95 else NOT,
                    "bundled TCN's held-out accuracy; the six-architecture comparison is not in docs/classifier.md "
                    "(run `syncsbc compare-models`), so 'TCN best' is unchecked")
@@ -478,7 +510,10 @@ def architecture_ranking(doc: Path) -> list[tuple[str, float]]:
 
 
 def _stack(run: Run) -> str:
-    return str(run.scenario["protocol"]["stack"])
+    """The run's protocol stack: its varied parameter, else its scenario's."""
+    if STACK in run.params:
+        return str(run.params[STACK])
+    return str((run.scenario.get("protocol") or {}).get("stack", ""))
 
 
 def stage1_ranking(runs: list[Run]) -> list[tuple[str, Stat]]:
@@ -488,20 +523,55 @@ def stage1_ranking(runs: list[Run]) -> list[tuple[str, Stat]]:
     return sorted(ranked, key=lambda kv: kv[1].mean if math.isfinite(kv[1].mean) else math.inf)
 
 
+def first_prediction_s(scenario: dict[str, Any]) -> float:
+    """When a robot's first classifier window is full, s after its boot: window samples / sensor rate.
+    (The default window, 600 samples, is also the bundled checkpoint's.)"""
+    from ..scenario.classifier import DEFAULT_WINDOW
+
+    if "classifier" not in scenario or "sensor" not in scenario:
+        return float("nan")
+    window = scenario["classifier"].get("window") or DEFAULT_WINDOW
+    return float(window) / float(scenario["sensor"]["rate_hz"])
+
+
+def _late_fraction(runs: list[Run]) -> float:
+    """Fraction of runs whose t_GT comes before the first classifier prediction."""
+    with_gt = [r for r in runs if r.summary.get("t_gt_s") is not None and math.isfinite(first_prediction_s(r.scenario))]
+    if not with_gt:
+        return float("nan")
+    return sum(float(r.summary["t_gt_s"]) < first_prediction_s(r.scenario) for r in with_gt) / len(with_gt)
+
+
 def _stage1(results: dict[str, Result]) -> Verdict:
-    ranking = stage1_ranking(results["stage1"].runs)
+    runs = results["stage1"].runs
+    ranking = stage1_ranking(runs)
     ours = "defaults: " + ", ".join(f"{s} {st.mean:.1f} s" for s, st in ranking)
     tuned = results.get("stage1-tuned")
     if tuned is not None and tuned.runs:  # the paper tuned each strategy; judge the tuned ones when run
         ranking = stage1_ranking(tuned.runs)
         ours += "; tuned: " + ", ".join(f"{s} {st.mean:.1f} s" for s, st in ranking)
+    first = results.get("stage1-ewma-first")
+    first_rank = stage1_ranking(first.runs) if first is not None and first.runs else []
+    if first_rank:
+        ours += "; P from the first prediction: " + ", ".join(f"{s} {st.mean:.1f} s" for s, st in first_rank)
     which = "tuned" if tuned is not None and tuned.runs else "default"
     order = [s for s, _ in ranking]
     if order[:2] == ["sample_hold", "averaging"]:
         return Verdict(ours, REPRODUCED, f"mean |t_b - t_GT| ({which} parameters) ranks S&H first, averaging second")
+    why = f"{order[0]} has the lowest mean |t_b - t_GT| with {which} parameters, not S&H"
+    first_s, late = first_prediction_s(runs[0].scenario), _late_fraction(runs)
+    if math.isfinite(first_s) and math.isfinite(late):
+        why += (f". The first prediction comes {first_s:.1f} s after boot (a full classifier window at the sensor "
+                f"rate), after t_GT in {100 * late:.0f}% of the runs, so no strategy can believe early and the one "
+                "that follows P fastest wins: P starts at zero with alpha ramping from 0.05, which thresholds on P's "
+                "magnitude (S&H, averaging) wait out and entropy fusion, normalising P, does not")
+    if first_rank:
+        spread = max(st.mean for _, st in first_rank) - min(st.mean for _, st in first_rank)
+        why += (f"; with P started at the first prediction the four strategies lie within {spread:.1f} s of each "
+                "other (diagnostic below): the ranking is the EWMA's warm-up, not the strategies")
     if order[0] == "sample_hold":
         return Verdict(ours, PARTLY, f"S&H lowest ({which} parameters), but {order[1]} second")
-    return Verdict(ours, NOT, f"{order[0]} has the lowest mean |t_b - t_GT| with {which} parameters, not S&H")
+    return Verdict(ours, NOT, why)
 
 
 def _per_behavior(runs: list[Run], stack: str, fn=None) -> dict[str, Stat]:
@@ -536,7 +606,14 @@ def _stage2_pure(results: dict[str, Result]) -> Verdict:
     if pure.mean > 10:
         return Verdict(ours, REPRODUCED, "PureSH (agreement on local beliefs only) spreads its conclusions over 10 s or more")
     if pure.mean > 2 * others:
-        return Verdict(ours, PARTLY, "PureSH is clearly the worst, but under the paper's 10 s")
+        pure_runs = [r for r in runs if _stack(r) == "pure_sh"]
+        spread = mean_se(belief_spread_s(r) for r in pure_runs)
+        boot = float(pure_runs[0].scenario["control"]["boot_jitter_s"]) if pure_runs else float("nan")
+        return Verdict(ours, PARTLY,
+                       "PureSH is clearly the worst, but under the paper's 10 s. Its Delta is the spread of the robots' "
+                       f"own belief times, and those form {spread.mean:.1f} s apart on average: every robot's first "
+                       f"prediction comes one window after boot (boots spread over {boot:g} s) and the bundled TCN is "
+                       "confident and agrees across robots, so local beliefs rise almost together")
     return Verdict(ours, NOT, "PureSH is not clearly worse than ESB/ESI")
 
 
@@ -555,17 +632,41 @@ def _stage2_messages(results: dict[str, Result]) -> Verdict:
     return Verdict(ours, NOT, "neither ordering holds")
 
 
+def _split_evidence(results: dict[str, Result]) -> str:
+    """Where the size-radius runs split into radio groups, and what ESI's Delta did there."""
+    sr = results.get("size-radius")
+    if sr is None or not sr.runs:
+        return ""
+    esi = [r for r in sr.runs if _stack(r) == "esi" and math.isfinite(groups_mean(r))]
+    split = [r for r in esi if groups_mean(r) > 1.05]
+    whole = [r for r in esi if groups_mean(r) <= 1.05]
+    if not split:
+        return "; no size-radius run split either (down to the smallest radius)"
+    d_split, d_whole = mean_se(delta_or_end_s(r) for r in split), mean_se(delta_or_end_s(r) for r in whole)
+    behaviors = sorted({BEHAVIORS.get(r.params.get(CTRL), "?") for r in split})
+    return (f"; where a size-radius run splits ({len(split)} ESI runs, {', '.join(behaviors)}, mean groups "
+            f"{mean_se(groups_mean(r) for r in split).mean:.1f}), ESI's Delta is {_f(d_split.mean)} s against "
+            f"{_f(d_whole.mean)} s in one group")
+
+
 def _stage2_split(results: dict[str, Result]) -> Verdict:
     runs = results["stage2"].runs
     per = _per_behavior(runs, "esi")
     worst = max(per, key=lambda c: per[c].mean if math.isfinite(per[c].mean) else -1)
+    groups = _per_behavior(runs, "esi", groups_mean)
     ours = "ESI mean Delta " + ", ".join(f"{BEHAVIORS[c]} {_f(st.mean)} s" for c, st in per.items())
+    if any(st.n for st in groups.values()):
+        ours += "; radio groups after t_GT " + ", ".join(f"{BEHAVIORS[c]} {_f(st.mean)}" for c, st in groups.items())
+    evidence = _split_evidence(results)
     if per[worst].mean < 1:
-        return Verdict(ours, NOT, "no behavior hurts ESI (all under 1 s)")
+        agg = groups.get("A1")
+        whole = agg is not None and agg.n and agg.mean <= 1.05
+        return Verdict(ours, NOT, "no behavior hurts ESI (all under 1 s)"
+                       + (": the aggregated swarm stays one radio group (A1 makes a single pile well inside the "
+                          "radius)" if whole else "") + evidence)
     if worst == "A1":
-        return Verdict(ours, REPRODUCED, "aggregation is ESI's worst behavior")
-    return Verdict(ours, PARTLY, f"ESI's worst is {BEHAVIORS[worst]}: in our arena the dispersed swarm, not the "
-                                 "aggregated one, splits out of 0.8 m range (docs/protocols.md)")
+        return Verdict(ours, REPRODUCED, "aggregation is ESI's worst behavior" + evidence)
+    return Verdict(ours, PARTLY, f"ESI's worst is {BEHAVIORS[worst]}, not aggregation" + evidence)
 
 
 def _size_radius(results: dict[str, Result]) -> Verdict:
@@ -577,6 +678,12 @@ def _size_radius(results: dict[str, Result]) -> Verdict:
     done = {x: pooled(runs, concluded_fraction, robots__count=x).mean for x in sizes}
     ours = ("Delta (no robot concluded: t_end - t_GT) by radius " + ", ".join(f"{x} m {_f(v)} s" for x, v in by_r.items()) +
             "; by size " + ", ".join(f"{x} {_f(v)} s ({100 * done[x]:.0f}% concluded)" for x, v in by_n.items()))
+    stacks = sorted({_stack(r) for r in runs})
+    if len(stacks) > 1:
+        ours += "; per stack at " + f"{radii[0]} / {radii[-1]} m: " + ", ".join(
+            f"{st} " + "/".join(_f(pooled([r for r in runs if _stack(r) == st], delta_or_end_s,
+                                          network__radius_m=x).mean) for x in (radii[0], radii[-1])) + " s"
+            for st in stacks)
     radius_helps = by_r[radii[-1]] < by_r[radii[0]]
     size_helps = by_n[sizes[-1]] < by_n[sizes[0]]
     if radius_helps and size_helps:
@@ -611,7 +718,23 @@ def _switching(results: dict[str, Result]) -> Verdict:
     return Verdict(ours, NOT, "PureSH is not the loosest on every switch")
 
 
-def _anomaly(name: str) -> Callable[[dict[str, Result]], Verdict]:
+def anomalous_belief(run: Run) -> float:
+    """Mean over the anomalous robots, last quarter of the run, of their own smoothed prediction P for the
+    swarm's behavior (the first schedule step's). NaN without a run directory."""
+    if run.dir is None or not (run.dir / "beliefs.csv").is_file():
+        return float("nan")
+    behavior = run.summary.get("behavior")
+    bad = set(anomalous_robots(run.scenario))
+    late = 0.75 * float(run.scenario["duration_s"])
+    vals = []
+    with open(run.dir / "beliefs.csv", newline="") as fh:
+        for row in csv.DictReader(fh):
+            if int(row["robot"]) in bad and float(row["time_s"]) >= late and f"P_{behavior}" in row:
+                vals.append(float(row[f"P_{behavior}"]))
+    return float(np.mean(vals)) if vals else float("nan")
+
+
+def _anomaly(name: str, diagnostic: str | None = None) -> Callable[[dict[str, Result]], Verdict]:
     def judge(results: dict[str, Result]) -> Verdict:
         runs = results[name].runs
         bad = mean_se(anomaly_final(r, True) for r in runs)
@@ -623,27 +746,38 @@ def _anomaly(name: str) -> Callable[[dict[str, Result]], Verdict]:
             return Verdict(ours, REPRODUCED, "the anomalous robots' likelihood rises and stays above every normal robot's")
         if bad.mean > good.mean:
             return Verdict(ours, PARTLY, "the anomalous robots end higher than the normal ones, but not clearly")
-        return Verdict(ours, NOT, "the anomalous robots' own evidence agrees with the swarm's, so no disagreement is counted")
+        own = mean_se(anomalous_belief(r) for r in runs)
+        why = ("the anomalous robots' own evidence agrees with the swarm's, so no disagreement is counted: their own "
+               f"classifier gives the swarm's behavior P = {_f(own.mean)} in the last quarter")
+        diag = results.get(diagnostic) if diagnostic else None
+        if diag is not None and diag.runs:
+            d_bad = mean_se(anomaly_final(r, True) for r in diag.runs)
+            d_good = mean_se(anomaly_final(r, False) for r in diag.runs)
+            why += (f". With a classifier that does not recognise the anomalous robot (the oracle, diagnostic below) "
+                    f"its likelihood ends at {_f(d_bad.mean)} against {_f(d_good.mean)} for the highest normal robot: "
+                    "the protocols flag it, the bundled TCN does not give them the disagreement to flag")
+        return Verdict(ours, NOT, why)
     return judge
 
 
 CLAIMS: list[Claim] = [
     Claim("sbc", "SBC > 95% accuracy on held-out test data; TCN best of the six architectures", "> 95%, TCN best", (), _sbc),
     Claim("stage1", "Stage 1: Sample-and-Hold has the lowest belief-formation delay against t_GT; Averaging next",
-          "S&H < Averaging < others", ("stage1",), _stage1, ("stage1-tuned",)),
+          "S&H < Averaging < others", ("stage1",), _stage1, ("stage1-tuned", "stage1-ewma-first")),
     Claim("stage2-bound", "Stage 2: ESB and ESI < 5 s sync delay on every behavior; < 1 s average in simulation",
           "< 5 s each, < 1 s average", ("stage2",), _stage2_bound),
     Claim("stage2-pure", "Agreement-only methods > 10 s sync delay", "> 10 s", ("stage2",), _stage2_pure),
     Claim("stage2-messages", "ESI needs the fewest messages; ESB synchronizes tightest at a higher message cost",
           "ESI fewest msgs, ESB lowest Delta", ("stage2",), _stage2_messages),
     Claim("stage2-split", "Aggregation can split into groups out of range of each other, which hurts ESI",
-          "qualitative", ("stage2",), _stage2_split),
+          "qualitative", ("stage2",), _stage2_split, ("size-radius",)),
     Claim("size-radius", "Larger radius and larger swarm (5, 8, 16 robots; SBC trained on 8) improve synchronization",
           "qualitative", ("size-radius",), _size_radius),
     Claim("switching", "Behavior switching C1 -> A1 -> D1, sync delay per switch",
           "PureSH 18.0, 26.0 s; ESB 0.093, 0.093 s; ESI 1.99, 0.0 s", ("switching",), _switching),
     Claim("anomaly-halted", "Anomaly scenario 1: a halted robot among dispersing ones sees its anomaly likelihood rise",
-          "rises over time", ("anomaly-halted",), _anomaly("anomaly-halted")),
+          "rises over time", ("anomaly-halted",), _anomaly("anomaly-halted", "anomaly-halted-oracle"),
+          ("anomaly-halted-oracle",)),
     Claim("anomaly-controller", "Anomaly scenario 2: two robots on a different controller see their anomaly likelihood rise",
           "rises over time", ("anomaly-controller",), _anomaly("anomaly-controller")),
 ]

@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from .paper import (MEASURES, Result, Stat, Verdict, anomalous_robots, anomaly_series, judge_all, label,
-                    table)
+from .paper import (MEASURES, Result, Stat, Verdict, anomalous_robots, anomaly_series, delta_or_end_s, judge_all,
+                    label, table)
 
 
 def _plt():
@@ -70,16 +70,23 @@ def figure(res: Result, out: Path) -> Path | None:
               "Delta per switch (s)")
         ax.set_yscale("symlog", linthresh=0.1)
     elif kind == "size_radius":
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-        tab = table(res.runs, ["robots.count", "network.radius_m"], MEASURES["stage2"])
-        for n in dict.fromkeys(g[0] for g in tab):
-            pts = [(g[1], v["Delta (s)"]) for g, v in tab.items() if g[0] == n]
-            ax.errorbar([p[0] for p in pts], [p[1].mean for p in pts], yerr=[p[1].se for p in pts], marker="o",
-                        capsize=3, label=f"{n} robots")
-        ax.set_xlabel("radio radius (m)")
-        ax.set_ylabel("Delta (s)")
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
+        stacks = list(dict.fromkeys(str(r.params.get("protocol.stack", "")) for r in res.runs))
+        fig, axes = plt.subplots(2, len(stacks), figsize=(4.5 * len(stacks), 6), squeeze=False)
+        measures = {"Delta (s)": delta_or_end_s, "msgs until conv.": MEASURES["stage2"]["msgs until conv."]}
+        for col, stack in enumerate(stacks):
+            mine = [r for r in res.runs if str(r.params.get("protocol.stack", "")) == stack]
+            tab = table(mine, ["robots.count", "network.radius_m"], measures)
+            for row, m in enumerate(measures):
+                ax = axes[row][col]
+                for n in dict.fromkeys(g[0] for g in tab):
+                    pts = [(g[1], v[m]) for g, v in tab.items() if g[0] == n]
+                    ax.errorbar([p[0] for p in pts], [p[1].mean for p in pts], yerr=[p[1].se for p in pts],
+                                marker="o", capsize=3, label=f"{n} robots")
+                ax.set_title(stack, fontsize=9)
+                ax.set_xlabel("radio radius (m)")
+                ax.set_ylabel(m if row else "Delta (s; never concluded: to the end)")
+                ax.legend(fontsize=8)
+                ax.grid(alpha=0.3)
     else:
         measures = ["|t_b - t_GT| (s)"] if kind == "stage1" else ["Delta (s)", "msgs until conv."]
         fig, axes = plt.subplots(1, len(measures), figsize=(5.5 * len(measures), 3.5), squeeze=False)
@@ -131,7 +138,7 @@ def _cell(text: str) -> str:
 
 def markdown_table(res: Result) -> list[str]:
     """One row per group of varied parameters: n runs and every measure's mean ± s.e."""
-    keys = res.sweep.param_keys
+    keys = list(res.experiment.group) or res.sweep.param_keys
     measures = MEASURES[res.experiment.figure]
     tab = table(res.runs, keys, measures)
     head = keys + ["runs"] + list(measures)
@@ -174,7 +181,7 @@ def write_report(results: dict[str, Result], out_dir: str | Path, *, quick: bool
         lines += ["", f"## {section}"]
         for res in chosen:
             exp = res.experiment
-            lines += ["", f"### {exp.title}", "",
+            lines += ["", f"### {exp.title}", ""] + ([exp.about, ""] if exp.about else []) + [
                       f"Sweep `scenarios/paper/{exp.file}`, {len(res.runs)} of {len(res.sweep.specs)} runs finished"
                       + (f", {res.failures} raised" if res.failures else "") + f"; store `{_shown(res.store)}`.", ""]
             lines += markdown_table(res)
