@@ -56,12 +56,19 @@ def limit_commands(
 
 
 def _limit(v: np.ndarray, w: np.ndarray, vmax: float, wmax: float, half_track: float) -> tuple[np.ndarray, np.ndarray]:
+    if v.ndim == 1 and _within_limits(v, w, vmax, wmax, half_track):
+        return v.copy(), w.copy()  # k below is exactly 1 then: the common case, cheaper
     aw = np.abs(w)
     wheel = np.abs(v) + aw * half_track  # = max(|v_l|, |v_r|)
-    if v.ndim == 1 and np.maximum.reduce(wheel, initial=0.0) <= vmax and np.maximum.reduce(aw, initial=0.0) <= wmax:
-        return v.copy(), w.copy()  # all within limits, where k below is exactly 1: the common case, cheaper
     k = np.minimum(vmax / np.maximum(wheel, vmax), wmax / np.maximum(aw, wmax))  # 1 when within limits
     return v * k, w * k
+
+
+def _within_limits(v: np.ndarray, w: np.ndarray, vmax: float, wmax: float, half_track: float) -> bool:
+    """Whether every command is finite and within both limits (NaN fails every comparison)."""
+    aw = np.abs(w)
+    wheel = np.abs(v) + aw * half_track
+    return bool(np.maximum.reduce(wheel, initial=0.0) <= vmax and np.maximum.reduce(aw, initial=0.0) <= wmax)
 
 
 def _as_index(rows: list[int]) -> slice | np.ndarray:
@@ -218,6 +225,9 @@ class World:
         w = np.asarray(omega_radps, dtype=float).reshape(-1)
         if v.shape != (self.n,) or w.shape != (self.n,):
             raise ValueError(f"commands must have shape ({self.n},), got {v.shape} and {w.shape}")
+        if not self._noisy and _within_limits(v, w, *self._limits):  # finite, and nothing to limit
+            self._v_cmd, self._w_cmd = v.copy(), w.copy()
+            return
         if not math.isfinite(np.add.reduce(v) + np.add.reduce(w)):
             raise ValueError("commands must be finite")
         if self._noisy:
