@@ -63,6 +63,10 @@ class Simulation:
         self.detected = np.zeros(n, dtype=bool)
         self.cmd_v = np.zeros(n)
         self.cmd_w = np.zeros(n)
+        # The same numbers as 0-d arrays, which numpy combines with small arrays faster than Python floats.
+        self._read_period = np.array(self.read_period_s)
+        self._control_period = np.array(self.control_period_s)
+        self._detect_below = np.array(self.detect_below_m)
 
         self.bands = load_bands(sc.metrics.bands)
         self.recorder = Recorder(sc, n)
@@ -149,21 +153,21 @@ class Simulation:
 
     def _control(self, robots: np.ndarray) -> None:
         self.cmd_v[robots], self.cmd_w[robots] = self.schedule.commands(self.env.now, self.detected[robots], robots)
-        self.next_control_s[robots] += self.control_period_s
+        self.next_control_s[robots] += self._control_period
 
     def _read(self, robots: np.ndarray) -> None:
         times = self.next_read_s[robots]
         if self.detect_robots_only:
             d, hit = self.sensor.read(robots, return_hit=True)
-            self.detected[robots] = (d < self.detect_below_m) & (hit >= 0)
+            self.detected[robots] = (d < self._detect_below) & (hit >= 0)
         else:
             d = self.sensor.read(robots)
-            self.detected[robots] = d < self.detect_below_m
+            self.detected[robots] = d < self._detect_below
         self.recorder.tof(robots, times, d)
         for listener in self.tof_listeners:
             listener(robots, times, d)
         self.tof_m[robots] = d
-        self.next_read_s[robots] = times + self.read_period_s
+        self.next_read_s[robots] = times + self._read_period
 
     def _physics(self, until_s: float, progress: ProgressFn | None):
         dt = self.scenario.physics.dt_s

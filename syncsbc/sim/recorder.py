@@ -37,10 +37,8 @@ class Recorder:
         self._robots_clock = _Cadence(1.0 / scenario.output.robots_rate_hz)
         self._metric_rows: list[list[float]] = []
         self._robot_blocks: list[np.ndarray] = []
-        cap = int(math.ceil(scenario.duration_s * scenario.sensor.rate_hz)) + 2
-        self._tof_t = np.full((n, cap), np.nan)
-        self._tof_d = np.full((n, cap), np.nan)
-        self._tof_len = np.zeros(n, dtype=int)
+        # Every batch of ToF reads as (robots, times_s, tof_m) copies; split per robot in result().
+        self._tof_batches: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self.segments: list[Segment] = []
 
     # ------------------------------------------------------------------ due checks (tick granularity)
@@ -69,13 +67,16 @@ class Recorder:
         self._robot_blocks.append(block)
 
     def tof(self, robots: np.ndarray, times: np.ndarray, d: np.ndarray) -> None:
-        idx = self._tof_len[robots]
-        if np.maximum.reduce(idx) >= self._tof_t.shape[1]:  # rate rounding: grow once
-            self._tof_t = np.pad(self._tof_t, ((0, 0), (0, 16)), constant_values=np.nan)
-            self._tof_d = np.pad(self._tof_d, ((0, 0), (0, 16)), constant_values=np.nan)
-        self._tof_t[robots, idx] = times
-        self._tof_d[robots, idx] = d
-        self._tof_len[robots] = idx + 1
+        self._tof_batches.append((robots.copy(), times.copy(), d.copy()))
+
+    def _tof_streams(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per robot, (times_s, tof_m) of its reads in the order they were recorded."""
+        if not self._tof_batches:
+            return [(np.zeros(0), np.zeros(0)) for _ in range(self.n)]
+        robots, times, d = (np.concatenate(parts) for parts in zip(*self._tof_batches))
+        order = np.argsort(robots, kind="stable")  # by robot, keeping each robot's reads in order
+        ends = np.cumsum(np.bincount(robots, minlength=self.n))[:-1]
+        return list(zip(np.split(times[order].astype(float, copy=False), ends), np.split(d[order].astype(float, copy=False), ends)))
 
     def start_segment(self, now: float, step: int, schedule) -> None:
         ctrl = schedule.steps[step]
@@ -95,7 +96,7 @@ class Recorder:
         converged = segments_converged_mask(samples[:, 0], [s.as_dict() for s in self.segments])
         metrics = np.column_stack([samples, converged])
         robots = np.concatenate(self._robot_blocks) if self._robot_blocks else np.empty((0, 9))
-        tof = [(self._tof_t[i, : self._tof_len[i]].copy(), self._tof_d[i, : self._tof_len[i]].copy()) for i in range(self.n)]
+        tof = self._tof_streams()
         first = self.segments[0]
         summary = {
             "name": sc.name,
