@@ -113,10 +113,11 @@ def test_unknown_experiment_exits_2(capsys):
 
 
 def test_quick_reproduce_writes_report_figures_and_claims(tmp_path):
+    """The whole `syncsbc reproduce --quick`, as the issue asks CI to run it (a few minutes on 2 cores)."""
     out = tmp_path / "rep"
-    names = ["stage2", "switching", "anomaly-halted"]
+    names = list(paper.EXPERIMENTS)
     with pytest.raises(SystemExit) as exc:
-        main(["reproduce", *names, "--quick", "--workers", "2", "--out", str(out), "--quiet"])
+        main(["reproduce", "--quick", "--workers", "2", "--out", str(out), "--quiet"])
     assert exc.value.code == 0
     report = (out / "report.md").read_text()
     for name in names:
@@ -218,9 +219,12 @@ def test_split_claim_reads_radio_groups_and_size_radius_evidence():
     results = {"stage2": paper.Result(None, None, Path("."), runs),
                "size-radius": paper.Result(None, None, Path("."), sr)}
     v = paper._stage2_split(results)
-    assert v.verdict == paper.NOT and "one radio group" in v.why
+    # splitting hurts ESI (9 s against 1 s), but the run that split was dispersing, not aggregating
+    assert v.verdict == paper.PARTLY and "one radio group" in v.why and "not aggregating" in v.why
     assert "aggregation 1.00" in v.ours and "dispersal 1.50" in v.ours
-    assert "1 ESI runs, dispersal" in v.why and "9.00 s against 1.00 s" in v.why
+    assert "1 ESI runs: dispersal" in v.why and "9.00 s against 1.00 s" in v.why
+    alone = paper._stage2_split({"stage2": results["stage2"]})
+    assert alone.verdict == paper.NOT and "size-radius" not in alone.why
 
 
 def test_halted_anomaly_why_quotes_own_belief_and_oracle_diagnostic(tmp_path):

@@ -63,9 +63,9 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
                about="Why the Stage-1 ranking differs from the paper's: the same runs as Stage 1 with one change, "
                      "the EWMA starts at the first prediction instead of at zero."),
     Experiment("stage2", "stage2.yaml", "Stage 2: sync delay and messages", "stage2", Quick(1, ORACLE)),
-    Experiment("size-radius", "size-radius.yaml", "Swarm size x radio radius (ESB and ESI; 3 behaviors x 3 placements)",
+    Experiment("size-radius", "size-radius.yaml", "Swarm size x radio radius (ESB, ESI; 9 runs per point)",
                "size_radius",
-               Quick(1, dict(ORACLE, duration_s=60), {"network.radius_m": [0.3, 1.2], "protocol.stack": ["esi"],
+               Quick(1, dict(ORACLE, duration_s=100), {"network.radius_m": [0.3, 1.2], "protocol.stack": ["esi"],
                                                       "behavior.schedule.0.controller": ["A1"]}),
                group=("robots.count", "network.radius_m", "protocol.stack")),
     Experiment("switching", "switching.yaml", "Behavior switching C1 -> A1 -> D1", "switching",
@@ -632,21 +632,39 @@ def _stage2_messages(results: dict[str, Result]) -> Verdict:
     return Verdict(ours, NOT, "neither ordering holds")
 
 
-def _split_evidence(results: dict[str, Result]) -> str:
-    """Where the size-radius runs split into radio groups, and what ESI's Delta did there."""
+@dataclass(frozen=True)
+class SplitEvidence:
+    """ESI runs of the size-radius sweep that split into radio groups after t_GT, against those that did not."""
+
+    split: Stat  #: Delta (s; never concluded: to the end) of the split runs
+    whole: Stat  #: the same for runs in one group
+    behaviors: tuple[str, ...]  #: the behaviors of the split runs
+    groups: float  #: their mean group count
+
+    @property
+    def hurts(self) -> bool:
+        """Splitting at least doubles ESI's Delta."""
+        return self.split.n > 0 and self.whole.n > 0 and self.split.mean > 2 * self.whole.mean
+
+    def text(self) -> str:
+        if not self.split.n:
+            return "; no size-radius run split either (down to the smallest radius)"
+        return (f"; where a size-radius run splits ({self.split.n} ESI runs: {', '.join(self.behaviors)}; mean "
+                f"{self.groups:.1f} groups) ESI's Delta is {_f(self.split.mean)} s against {_f(self.whole.mean)} s "
+                "in one group")
+
+
+def split_evidence(results: dict[str, Result]) -> SplitEvidence | None:
+    """:class:`SplitEvidence` from the size-radius runs (None when that experiment was not run)."""
     sr = results.get("size-radius")
     if sr is None or not sr.runs:
-        return ""
+        return None
     esi = [r for r in sr.runs if _stack(r) == "esi" and math.isfinite(groups_mean(r))]
     split = [r for r in esi if groups_mean(r) > 1.05]
     whole = [r for r in esi if groups_mean(r) <= 1.05]
-    if not split:
-        return "; no size-radius run split either (down to the smallest radius)"
-    d_split, d_whole = mean_se(delta_or_end_s(r) for r in split), mean_se(delta_or_end_s(r) for r in whole)
-    behaviors = sorted({BEHAVIORS.get(r.params.get(CTRL), "?") for r in split})
-    return (f"; where a size-radius run splits ({len(split)} ESI runs, {', '.join(behaviors)}, mean groups "
-            f"{mean_se(groups_mean(r) for r in split).mean:.1f}), ESI's Delta is {_f(d_split.mean)} s against "
-            f"{_f(d_whole.mean)} s in one group")
+    return SplitEvidence(mean_se(delta_or_end_s(r) for r in split), mean_se(delta_or_end_s(r) for r in whole),
+                         tuple(sorted({BEHAVIORS.get(r.params.get(CTRL), "?") for r in split})),
+                         mean_se(groups_mean(r) for r in split).mean if split else float("nan"))
 
 
 def _stage2_split(results: dict[str, Result]) -> Verdict:
@@ -657,13 +675,20 @@ def _stage2_split(results: dict[str, Result]) -> Verdict:
     ours = "ESI mean Delta " + ", ".join(f"{BEHAVIORS[c]} {_f(st.mean)} s" for c, st in per.items())
     if any(st.n for st in groups.values()):
         ours += "; radio groups after t_GT " + ", ".join(f"{BEHAVIORS[c]} {_f(st.mean)}" for c, st in groups.items())
-    evidence = _split_evidence(results)
+    ev = split_evidence(results)
+    evidence = ev.text() if ev is not None else ""
     if per[worst].mean < 1:
         agg = groups.get("A1")
         whole = agg is not None and agg.n and agg.mean <= 1.05
-        return Verdict(ours, NOT, "no behavior hurts ESI (all under 1 s)"
-                       + (": the aggregated swarm stays one radio group (A1 makes a single pile well inside the "
-                          "radius)" if whole else "") + evidence)
+        why = ("no behavior hurts ESI here (all under 1 s)"
+               + (": the aggregated swarm stays one radio group (A1 makes a single pile well inside the radius)"
+                  if whole else "") + evidence)
+        if ev is not None and ev.hurts and "aggregation" not in ev.behaviors:
+            return Verdict(ours, PARTLY, why + ": splitting does hurt ESI, but the swarms that split are not "
+                                               "aggregating ones")
+        if ev is not None and ev.hurts:
+            return Verdict(ours, PARTLY, why + ": splits, aggregation among them, hurt ESI at other sizes and radii")
+        return Verdict(ours, NOT, why)
     if worst == "A1":
         return Verdict(ours, REPRODUCED, "aggregation is ESI's worst behavior" + evidence)
     return Verdict(ours, PARTLY, f"ESI's worst is {BEHAVIORS[worst]}, not aggregation" + evidence)
@@ -714,7 +739,9 @@ def _switching(results: dict[str, Result]) -> Verdict:
         return Verdict(ours, PARTLY, "ESB and ESI as the paper; PureSH's unsynchronized switches split the swarm across "
                                      "controllers, so some robots never made a switch and its Delta is far above 18/26 s")
     if ordered:
-        return Verdict(ours, PARTLY, "the ordering holds (PureSH loosest), the magnitudes differ")
+        return Verdict(ours, PARTLY, "the ordering holds (PureSH loosest), the magnitudes differ: PureSH switches on "
+                                     "each robot's own belief, and with the bundled TCN those form close together "
+                                     "(see the agreement-only claim)")
     return Verdict(ours, NOT, "PureSH is not the loosest on every switch")
 
 
