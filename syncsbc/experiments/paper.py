@@ -704,18 +704,27 @@ def _size_radius(results: dict[str, Result]) -> Verdict:
     ours = ("Delta (no robot concluded: t_end - t_GT) by radius " + ", ".join(f"{x} m {_f(v)} s" for x, v in by_r.items()) +
             "; by size " + ", ".join(f"{x} {_f(v)} s ({100 * done[x]:.0f}% concluded)" for x, v in by_n.items()))
     stacks = sorted({_stack(r) for r in runs})
-    if len(stacks) > 1:
-        ours += "; per stack at " + f"{radii[0]} / {radii[-1]} m: " + ", ".join(
-            f"{st} " + "/".join(_f(pooled([r for r in runs if _stack(r) == st], delta_or_end_s,
-                                          network__radius_m=x).mean) for x in (radii[0], radii[-1])) + " s"
-            for st in stacks)
+    wide = [r for r in runs if r.params["network.radius_m"] == radii[-1]]
+    ours += f"; at {radii[-1]} m by size (" + "/".join(str(n) for n in sizes) + "): " + ", ".join(
+        f"{st} " + "/".join(_f(pooled([r for r in wide if _stack(r) == st], delta_or_end_s, robots__count=n).mean)
+                            for n in sizes) + " s" for st in stacks)
     radius_helps = by_r[radii[-1]] < by_r[radii[0]]
     size_helps = by_n[sizes[-1]] < by_n[sizes[0]]
+    narrow = [r for r in runs if r.params["network.radius_m"] == radii[0]]
+    groups = {n: pooled(narrow, groups_mean, robots__count=n).mean for n in sizes}
+    why_size = ""
+    if all(math.isfinite(g) for g in groups.values()):
+        why_size = (f"; at {radii[0]} m the swarm falls into more radio groups the more robots it has (mean "
+                    + "/".join(f"{g:.1f}" for g in groups.values()) + " groups after t_GT), and with "
+                    f"{sizes[-1]} robots {100 * (1 - done[sizes[-1]]):.0f}% of the robots never conclude (the SBC "
+                    "was trained on 8)")
     if radius_helps and size_helps:
         return Verdict(ours, REPRODUCED, "the largest radius and the largest swarm have the smallest mean Delta")
-    if radius_helps or size_helps:
-        return Verdict(ours, PARTLY, "a larger radius helps" if radius_helps else "a larger swarm helps, a larger radius does not")
-    return Verdict(ours, NOT, "neither a larger radius nor a larger swarm lowered Delta")
+    if radius_helps:
+        return Verdict(ours, PARTLY, "a larger radius helps; a larger swarm does not" + why_size)
+    if size_helps:
+        return Verdict(ours, PARTLY, "a larger swarm helps, a larger radius does not")
+    return Verdict(ours, NOT, "neither a larger radius nor a larger swarm lowered Delta" + why_size)
 
 
 def _switching(results: dict[str, Result]) -> Verdict:
