@@ -1,11 +1,9 @@
-"""Bands fitted for 100 and 1000 robots (scenarios/paper/base/bands-*-robots.json) and the sweeps that use them.
+"""Bands fitted for 100 and 1000 robots (shipped as builtin:robots-100 / builtin:robots-1000) and the sweeps that use them.
 
 The 8-robot builtin bands never see a 100-robot dispersal converge: in the scaled arena about 40% of the
 robots never reach a wall, so scatter levels off near 0.43 (band: >= 0.498) and radial variance near
 0.05 (band: <= 0.0245). The fitted bands find t_GT there (docs/metrics.md "Bands for 100 and 1000 robots").
 """
-
-from pathlib import Path
 
 import pytest
 
@@ -14,12 +12,9 @@ from syncsbc.experiments.sweep import load_sweep
 from syncsbc.measure.bands import load_bands
 from syncsbc.scenario.load import load_scenario
 
-BASE = Path("scenarios/paper/base")
-
-
 @pytest.mark.parametrize("n", [100, 1000])
 def test_scale_bands_load_and_band_dispersal(n):
-    bands = load_bands(BASE / f"bands-{n}-robots.json")
+    bands = load_bands(f"builtin:robots-{n}")
     assert "dispersal" in bands.behaviors
     d = bands["dispersal"]
     assert set(d.bands) == {"scatter", "radial_variance"} and d.hold_s == 5.0
@@ -30,7 +25,7 @@ def test_scale_bands_load_and_band_dispersal(n):
 
 def test_bands_1000_only_fit_dispersal():
     # Fitted with --base none: a behavior without 1000-robot runs gets no bands (and no t_GT), not 8-robot ones.
-    assert set(load_bands(BASE / "bands-1000-robots.json").behaviors) == {"dispersal"}
+    assert set(load_bands("builtin:robots-1000").behaviors) == {"dispersal"}
 
 
 def _d1_100(bands: str):
@@ -42,7 +37,7 @@ def _d1_100(bands: str):
 
 
 def test_100_robot_dispersal_converges_under_its_bands_not_the_builtin():
-    fitted = syncsbc.simulate(_d1_100(str(BASE / "bands-100-robots.json"))).summary
+    fitted = syncsbc.simulate(_d1_100("builtin:robots-100")).summary
     assert fitted["t_gt_s"] == pytest.approx(70.7, abs=1.0)
     builtin = syncsbc.simulate(_d1_100("builtin")).summary
     assert builtin["t_gt_s"] is None
@@ -55,4 +50,4 @@ def test_scale_sweeps_validate_and_point_at_their_bands(name, n):
     for spec in sweep.specs:
         assert spec.scenario["robots"]["count"] == n
         bands = spec.scenario["metrics"]["bands"]
-        assert bands == f"scenarios/paper/base/bands-{n}-robots.json" and Path(bands).is_file()
+        assert bands == f"builtin:robots-{n}"

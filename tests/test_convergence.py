@@ -236,10 +236,12 @@ def test_segments():
 def test_named_shipped_bands_load_and_cover_the_three_behaviors():
     from syncsbc.measure.bands import named_bands
 
-    assert {"robots-5", "robots-16"} <= set(named_bands())
+    assert {"robots-5", "robots-16", "robots-100", "robots-1000"} <= set(named_bands())
     for name in named_bands():
         b = load_bands(f"builtin:{name}")
-        assert set(b.behaviors) >= {"aggregation", "cyclic_pursuit", "dispersal"}, name
+        # 1000 robots were fitted on dispersal only (docs/metrics.md)
+        want = {"dispersal"} if name == "robots-1000" else {"aggregation", "cyclic_pursuit", "dispersal"}
+        assert set(b.behaviors) >= want, name
     # a bigger pile is looser: the 16-robot aggregation band admits more scatter than the 8-robot one
     assert (load_bands("builtin:robots-16")["aggregation"].bands["scatter"].hi
             > load_bands("builtin")["aggregation"].bands["scatter"].hi)

@@ -6,7 +6,6 @@
 # them t_GT is 128 s; the oracle names the behavior from t_GT + 5 s, and ESI's lane grows by about one
 # robot a second (claims are serialized), so its last robot concludes about 110 s later: 180 s left
 # 76 of 100 robots unconcluded, 300 s does not.
-# The bands path is read relative to the working directory: run from the repository root.
 name: beyond-100
 scenario: ../examples/dispersal-d1.yaml
 set:
@@ -17,7 +16,7 @@ set:
   robots.placement: {kind: random}
   network.radius_m: 0.8
   output.tof_stream: false
-  metrics.bands: scenarios/paper/base/bands-100-robots.json
+  metrics.bands: "builtin:robots-100"
 grid:
   protocol.stack: [esb, esi]
 seeds: 1

@@ -4,7 +4,6 @@
 # Dispersal of 1000 robots is slow: robots reach the walls over minutes (the fraction at a wall is
 # 0.17 at 100 s, 0.24 at 500 s, 0.27 at 1500 s), so t_GT under bands fitted on 1000-robot runs is about
 # 450 s and the run lasts 520 s (docs/metrics.md "Bands for 100 and 1000 robots").
-# The bands path is read relative to the working directory: run from the repository root.
 name: beyond-1000
 scenario: ../examples/dispersal-d1.yaml
 set:
@@ -16,7 +15,7 @@ set:
   network.radius_m: 0.8
   output.tof_stream: false
   output.robots_rate_hz: 1
-  metrics.bands: scenarios/paper/base/bands-1000-robots.json
+  metrics.bands: "builtin:robots-1000"
 grid:
   protocol.stack: [esb, esi]
 seeds: 1

@@ -92,7 +92,9 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
     Experiment("beyond-partition", "beyond-partition.yaml", "Beyond: partition, cut, crash, blackout", "stage2",
                Quick(1), paper=False),
     Experiment("beyond-100", "beyond-100.yaml", "Beyond: 100 robots (dispersal)", "stage2",
-               Quick(1, {"duration_s": 120}), paper=False),
+               Quick(1, {"duration_s": 150}, {"protocol.stack": ["esb"]}), paper=False),
+    Experiment("beyond-1000", "beyond-1000.yaml", "Beyond: 1000 robots (dispersal)", "stage2",
+               Quick(1, {"duration_s": 10}, {"protocol.stack": ["esb"]}), paper=False),
 ]}
 
 
