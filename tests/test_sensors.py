@@ -46,6 +46,17 @@ def test_reads_the_wall_straight_ahead(backend):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("y", [0.3, 0.71, 1.1])
+@pytest.mark.parametrize("heading", [0.0, -0.0])
+def test_axis_aligned_ray_off_the_mid_line_reads_the_wall_ahead(backend, y, heading):
+    # A ray component of exactly +-0 has no wall face ahead along that axis, wherever the robot sits.
+    world = world_of([(0.5, y, heading)])
+    d, hit = sensor_of(world, backend).true_distances([0])
+    assert d[0] == pytest.approx(W - 0.5 - R, abs=1e-9)
+    assert hit[0] == -1
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_reads_the_robot_ahead_from_body_edge_to_body_edge(backend):
     world = world_of([(0.5, 0.7, 0.0), (1.0, 0.7, 0.0)])
     d, hit = sensor_of(world, backend).true_distances([0, 1])

@@ -225,9 +225,10 @@ class TofSensor:
         A ray that starts beyond a face and points further out gives a negative value, clamped to 0.
         Call under ``np.errstate(divide="ignore", invalid="ignore")``.
         """
-        # Distance to the face ahead along each axis: (W - o) / u for u > 0, -o / u for u < 0 and
-        # (W / 2 - o) / 0 (+-inf or nan) for u = 0: heaviside(u, 0.5) is 1, 0 and 0.5 in these cases.
+        # Distance to the face ahead along each axis: (W - o) / u for u > 0, -o / u for u < 0, and no
+        # face ahead (inf) for u = +-0, whose quotient would be +-inf or nan by the sign of W h - o.
         t = (self._size * np.heaviside(u, 0.5) - org_t[:, None, :]) / u
+        t[u == 0] = np.inf
         return np.maximum(np.minimum.reduce(np.fmin(t[0], t[1]), axis=0), 0.0)
 
     def _self_offsets(self, idx: np.ndarray) -> np.ndarray:
