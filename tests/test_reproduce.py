@@ -199,7 +199,7 @@ def test_stage1_why_names_the_window_and_the_ewma_diagnostic():
                        "stage1-ewma-first": paper.Result(None, None, Path("."), first)})
     assert v.verdict == paper.NOT
     assert "27.3 s after boot" in v.why and "after t_GT in 100% of the runs" in v.why
-    assert "within 0.5 s of each other" in v.why and "first prediction: sample_hold 6.0 s" in v.ours
+    assert "the order becomes sample_hold 6.0 s" in v.why and "first prediction: sample_hold 6.0 s" in v.ours
 
 
 def test_split_claim_reads_radio_groups_and_size_radius_evidence():

@@ -564,13 +564,21 @@ def _stage1(results: dict[str, Result]) -> Verdict:
     first_s, late = first_prediction_s(runs[0].scenario), _late_fraction(runs)
     if math.isfinite(first_s) and math.isfinite(late):
         why += (f". The first prediction comes {first_s:.1f} s after boot (a full classifier window at the sensor "
-                f"rate), after t_GT in {100 * late:.0f}% of the runs, so no strategy can believe early and the one "
+                f"rate), after t_GT in {100 * late:.0f}% of the runs: there no strategy can believe early, and the one "
                 "that follows P fastest wins: P starts at zero with alpha ramping from 0.05, which thresholds on P's "
                 "magnitude (S&H, averaging) wait out and entropy fusion, normalising P, does not")
     if first_rank:
-        spread = max(st.mean for _, st in first_rank) - min(st.mean for _, st in first_rank)
-        why += (f"; with P started at the first prediction the four strategies lie within {spread:.1f} s of each "
-                "other (diagnostic below): the ranking is the EWMA's warm-up, not the strategies")
+        why += ("; with P started at the first prediction (diagnostic below) the order becomes "
+                + ", ".join(f"{s} {st.mean:.1f} s" for s, st in first_rank))
+        ties = []
+        for ctrl, behavior in BEHAVIORS.items():
+            means = [mean_se(formation_error_s(r) for r in first.runs
+                             if _stack(r) == st and r.params.get(CTRL) == ctrl).mean for st, _ in first_rank]
+            if all(math.isfinite(m) for m in means) and max(means) - min(means) < 0.5:
+                ties.append(f"{behavior} ({np.mean(means):.1f} s)")
+        if ties:
+            why += (", and on " + " and ".join(ties) + " all strategies form their beliefs together: the gaps of the "
+                    "default runs there are the EWMA's warm-up alone")
     if order[0] == "sample_hold":
         return Verdict(ours, PARTLY, f"S&H lowest ({which} parameters), but {order[1]} second")
     return Verdict(ours, NOT, why)
