@@ -28,18 +28,25 @@ def half_diagonal_m(arena_w_m: float, arena_h_m: float) -> float:
     return 0.5 * float(np.hypot(arena_w_m, arena_h_m))
 
 
+def _checked(positions, velocities, arena_w_m: float, arena_h_m: float, shape: str):
+    """(x, v, N, r) as float arrays of ``shape`` ("(T, N, 2)" or "(N, 2)"), robots N and half diagonal r (m);
+    ValueError for mismatched shapes or no robots."""
+    x = np.asarray(positions, dtype=float)
+    v = np.asarray(velocities, dtype=float)
+    ndim = shape.count(",") + 1
+    if x.ndim != ndim or x.shape[-1] != 2 or v.shape != x.shape:
+        raise ValueError(f"positions and velocities must both be {shape}; got {x.shape} and {v.shape}")
+    n = x.shape[-2]
+    if n == 0:
+        raise ValueError("swarm metrics need at least one robot")
+    return x, v, n, half_diagonal_m(arena_w_m, arena_h_m)
+
+
 def swarm_metrics_series(
     positions: np.ndarray, velocities: np.ndarray, arena_w_m: float, arena_h_m: float
 ) -> dict[str, np.ndarray]:
     """All metrics for T samples: positions and velocities (T, N, 2) in m and m/s -> name -> (T,) array."""
-    x = np.asarray(positions, dtype=float)
-    v = np.asarray(velocities, dtype=float)
-    if x.ndim != 3 or x.shape[-1] != 2 or v.shape != x.shape:
-        raise ValueError(f"positions and velocities must both be (T, N, 2); got {x.shape} and {v.shape}")
-    n = x.shape[1]
-    if n == 0:
-        raise ValueError("swarm metrics need at least one robot")
-    r = half_diagonal_m(arena_w_m, arena_h_m)
+    x, v, n, r = _checked(positions, velocities, arena_w_m, arena_h_m, "(T, N, 2)")
 
     rel = x - x.mean(axis=1, keepdims=True)  # (T, N, 2), metres from the centroid
     dist = np.hypot(rel[..., 0], rel[..., 1])  # (T, N)
@@ -64,14 +71,7 @@ def swarm_metrics(
     The arithmetic of :func:`swarm_metrics_series` on one sample (the same values, bit for bit), in
     fewer numpy calls: the kernel takes a sample every few ticks.
     """
-    x = np.asarray(positions, dtype=float)
-    v = np.asarray(velocities, dtype=float)
-    if x.ndim != 2 or x.shape[-1] != 2 or v.shape != x.shape:
-        raise ValueError(f"positions and velocities must both be (N, 2); got {x.shape} and {v.shape}")
-    n = x.shape[0]
-    if n == 0:
-        raise ValueError("swarm metrics need at least one robot")
-    r = half_diagonal_m(arena_w_m, arena_h_m)
+    x, v, n, r = _checked(positions, velocities, arena_w_m, arena_h_m, "(N, 2)")
     add = np.add.reduce  # a mean below is add.reduce / n, as in ndarray.mean
 
     rel = x - add(x, axis=0) / n  # (N, 2), metres from the centroid
