@@ -188,9 +188,11 @@ def write_report(results: dict[str, Result], out_dir: str | Path, *, quick: bool
             png = figure(res, figs / f"{exp.name}.png")
             if png is not None:
                 lines += ["", f"![{exp.title}](figures/{png.name})"]
-    lines += ["", "Means over seeds ± standard error (s.d./sqrt(n)); a single run shows its value. Delta counts "
-              "robots that never concluded at the end of the run (a lower bound). Per-run values: each store's "
-              "summary.csv and results.jsonl.", ""]
+    lines += ["", "Means over seeds ± standard error (s.d./sqrt(n)); a single run shows its value. `runs` counts "
+              "the runs with a value: a run whose metrics never entered the bands has no t_GT, and so no "
+              "delay against it. Delta counts robots that never concluded at the end of the run (a lower "
+              "bound); n/a means no robot concluded. Per-run values: each store's summary.csv and "
+              "results.jsonl.", ""]
     path = out / "report.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
