@@ -206,7 +206,7 @@ def load_bands(spec: str | Path) -> Bands:
         return Bands.from_dict(json.loads(text), source=f"builtin:{name} bands")
     path = Path(spec)
     if not path.is_file():
-        raise UserError("bands file not found (give a path to a bands JSON, or 'builtin')", source=str(path))
+        raise UserError("bands file not found (give a path to a bands JSON, 'builtin' or 'builtin:NAME')", source=str(path))
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError) as exc:

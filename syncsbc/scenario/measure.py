@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from .base import Section
 
@@ -17,6 +17,17 @@ class MetricsConfig(Section):
     hold_s: float | None = Field(
         None, gt=0, description="Override the bands' hold time: metrics must stay in band this long, seconds."
     )
+
+    @field_validator("bands")
+    @classmethod
+    def _shipped_name(cls, bands: str) -> str:
+        """A ``builtin:NAME`` must name a shipped set (a path is checked when the run loads it)."""
+        if bands.startswith("builtin:"):
+            from ..measure.bands import named_bands
+
+            if bands[len("builtin:"):] not in named_bands():
+                raise ValueError(f"no shipped bands named {bands[len('builtin:'):]!r} (shipped: {', '.join(named_bands())})")
+        return bands
 
 
 class OutputConfig(Section):
