@@ -1,8 +1,11 @@
 # Paper experiment: Stage 1 as stage1.yaml, but each strategy with the parameters `syncsbc tune`
-# found (as the paper tuned them with Optuna): scenarios/sweeps/tune-stage1.yaml, 12 trials per
-# strategy (oracle classifier, A1/C1/D1 x 2 seeds, 90 s, early_weight 2, miss_penalty_s 10).
-# Parameters copied from its best-STRATEGY.yaml files; bundled TCN here, as in stage1.yaml. The tune's
-# best objectives (s): sample_hold 26.78, averaging 28.85, entropy 17.17, variance 22.93.
+# found (as the paper tuned them with Optuna): scenarios/sweeps/tune-stage1.yaml, 40 trials per
+# strategy (oracle classifier, A1/C1/D1 x 2 seeds, 90 s, early_weight 2, miss_penalty_s 10; 8.4 min
+# with --workers 2 on the idle 2-core machine). Parameters copied from its best-STRATEGY.yaml files;
+# bundled TCN here, as in stage1.yaml. The tune's best objectives (s): sample_hold 22.88, averaging
+# 27.30, entropy 15.65, variance 21.73, none with an early belief. Every on-threshold went to within
+# 0.013 of the bottom of its search space (set by the off-threshold) and every hysteresis to 1: with the
+# first prediction after t_GT nothing is ever early, so the objective only rewards believing sooner.
 # Run it:  syncsbc reproduce stage1-tuned   (or: syncsbc sweep scenarios/paper/stage1-tuned.yaml)
 name: stage1-tuned
 scenario: ../examples/aggregation-a1.yaml
@@ -13,10 +16,10 @@ set:
   output.tof_stream: false
 grid:
   protocol:
-    - {hyst: 2, rho: 6.399210213275238, sigma: 0.0944668917049584, stack: sample_hold, tau: 0.4121473997800493}
-    - {avg_on: 0.44835947142685895, hyst: 1, stack: averaging}
-    - {entropy_on: 0.3554630772466476, hyst: 1, stack: entropy}
-    - {hyst: 1, stack: variance, variance_max: 0.23915229407377053, variance_on: 0.35392590074544783}
+    - {hyst: 1, rho: 4.263542984296643, sigma: 0.05701089780753891, stack: sample_hold, tau: 0.3434784191331657}
+    - {avg_on: 0.4190794792240708, hyst: 1, stack: averaging}
+    - {entropy_on: 0.3222517062507915, hyst: 1, stack: entropy}
+    - {hyst: 1, stack: variance, variance_max: 0.49184995853974267, variance_on: 0.3218958691252479}
   behavior.schedule.0.controller: [C1, A1, D1]
 seeds: 3
 metrics: [t_gt_s, sync.swarm_formation_delay_s, sync.false_positives, sync.concluded]
