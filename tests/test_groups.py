@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import networkx as nx
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from syncsbc import load_scenario, simulate
 from syncsbc.measure.groups import group_count, group_series, groups_block
+from syncsbc.net.graph import radius_graph
 
 
 def test_group_count_links_chains_and_splits_far_clusters():
@@ -50,3 +54,14 @@ def test_a_run_reports_groups_at_its_radius(tmp_path):
     assert summary["groups"]["max"] >= 2  # the two pairs, 1.6 m apart, cannot hear each other
     wide = simulate(load_scenario(path, overrides=["network.radius_m=2.5"])).summary
     assert wide["groups"]["max"] == 1 and wide["groups"]["samples"] == summary["groups"]["samples"] > 0
+
+
+@settings(deadline=None)
+@given(st.lists(st.tuples(st.floats(0, 3), st.floats(0, 3)), min_size=1, max_size=30),
+       st.floats(0.01, 2.0), st.floats(0.0, 1.0))
+def test_group_count_matches_networkx_and_never_grows_with_the_radius(points, radius, extra):
+    pos = np.array(points)
+    n = group_count(pos, radius)
+    assert n == nx.number_connected_components(radius_graph(pos, radius))
+    assert 1 <= n <= len(pos)
+    assert group_count(pos, radius + extra) <= n  # a wider radius only adds links
