@@ -511,7 +511,7 @@ def architecture_ranking(doc: Path) -> list[tuple[str, float]]:
     return sorted(found.items(), key=lambda kv: -kv[1])
 
 
-def _stack(run: Run) -> str:
+def stack_of(run: Run) -> str:
     """The run's protocol stack: its varied parameter, else its scenario's."""
     if STACK in run.params:
         return str(run.params[STACK])
@@ -520,8 +520,8 @@ def _stack(run: Run) -> str:
 
 def stage1_ranking(runs: list[Run]) -> list[tuple[str, Stat]]:
     """Stage-1 strategies by pooled mean |t_b - t_GT| (behaviors and seeds pooled), lowest first."""
-    stacks = list(dict.fromkeys(_stack(r) for r in runs))
-    ranked = [(st, mean_se(formation_error_s(r) for r in runs if _stack(r) == st)) for st in stacks]
+    stacks = list(dict.fromkeys(stack_of(r) for r in runs))
+    ranked = [(st, mean_se(formation_error_s(r) for r in runs if stack_of(r) == st)) for st in stacks]
     return sorted(ranked, key=lambda kv: kv[1].mean if math.isfinite(kv[1].mean) else math.inf)
 
 
@@ -573,7 +573,7 @@ def _stage1(results: dict[str, Result]) -> Verdict:
         ties = []
         for ctrl, behavior in BEHAVIORS.items():
             means = [mean_se(formation_error_s(r) for r in first.runs
-                             if _stack(r) == st and r.params.get(CTRL) == ctrl).mean for st, _ in first_rank]
+                             if stack_of(r) == st and r.params.get(CTRL) == ctrl).mean for st, _ in first_rank]
             if all(math.isfinite(m) for m in means) and max(means) - min(means) < 0.5:
                 ties.append(f"{behavior} ({np.mean(means):.1f} s)")
         if ties:
@@ -616,7 +616,7 @@ def _stage2_pure(results: dict[str, Result]) -> Verdict:
     if pure.mean > 10:
         return Verdict(ours, REPRODUCED, "PureSH (agreement on local beliefs only) spreads its conclusions over 10 s or more")
     if pure.mean > 2 * others:
-        pure_runs = [r for r in runs if _stack(r) == "pure_sh"]
+        pure_runs = [r for r in runs if stack_of(r) == "pure_sh"]
         spread = mean_se(belief_spread_s(r) for r in pure_runs)
         boot = float(pure_runs[0].scenario["control"]["boot_jitter_s"]) if pure_runs else float("nan")
         return Verdict(ours, PARTLY,
@@ -669,7 +669,7 @@ def split_evidence(results: dict[str, Result]) -> SplitEvidence | None:
     sr = results.get("size-radius")
     if sr is None or not sr.runs:
         return None
-    esi = [r for r in sr.runs if _stack(r) == "esi" and math.isfinite(groups_mean(r))]
+    esi = [r for r in sr.runs if stack_of(r) == "esi" and math.isfinite(groups_mean(r))]
     split = [r for r in esi if groups_mean(r) > 1.05]
     whole = [r for r in esi if groups_mean(r) <= 1.05]
     return SplitEvidence(mean_se(delta_or_end_s(r) for r in split), mean_se(delta_or_end_s(r) for r in whole),
@@ -713,10 +713,10 @@ def _size_radius(results: dict[str, Result]) -> Verdict:
     done = {x: pooled(runs, concluded_fraction, robots__count=x).mean for x in sizes}
     ours = ("Delta (no robot concluded: t_end - t_GT) by radius " + ", ".join(f"{x} m {_f(v)} s" for x, v in by_r.items()) +
             "; by size " + ", ".join(f"{x} {_f(v)} s ({100 * done[x]:.0f}% concluded)" for x, v in by_n.items()))
-    stacks = sorted({_stack(r) for r in runs})
+    stacks = sorted({stack_of(r) for r in runs})
     wide = [r for r in runs if r.params["network.radius_m"] == radii[-1]]
     ours += f"; at {radii[-1]} m by size (" + "/".join(str(n) for n in sizes) + "): " + ", ".join(
-        f"{st} " + "/".join(_f(pooled([r for r in wide if _stack(r) == st], delta_or_end_s, robots__count=n).mean)
+        f"{st} " + "/".join(_f(pooled([r for r in wide if stack_of(r) == st], delta_or_end_s, robots__count=n).mean)
                             for n in sizes) + " s" for st in stacks)
     radius_helps = by_r[radii[-1]] < by_r[radii[0]]
     size_helps = by_n[sizes[-1]] < by_n[sizes[0]]

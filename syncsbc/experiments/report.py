@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from .paper import (MEASURES, Result, Stat, Verdict, anomalous_robots, anomaly_series, delta_or_end_s, judge_all,
-                    label, table)
+                    label, stack_of, table)
 
 
 def _plt():
@@ -70,11 +70,11 @@ def figure(res: Result, out: Path) -> Path | None:
               "Delta per switch (s)")
         ax.set_yscale("symlog", linthresh=0.1)
     elif kind == "size_radius":
-        stacks = list(dict.fromkeys(str(r.params.get("protocol.stack", "")) for r in res.runs))
+        stacks = list(dict.fromkeys(stack_of(r) for r in res.runs))
         fig, axes = plt.subplots(2, len(stacks), figsize=(4.5 * len(stacks), 6), squeeze=False)
         measures = {"Delta (s)": delta_or_end_s, "msgs until conv.": MEASURES["stage2"]["msgs until conv."]}
         for col, stack in enumerate(stacks):
-            mine = [r for r in res.runs if str(r.params.get("protocol.stack", "")) == stack]
+            mine = [r for r in res.runs if stack_of(r) == stack]
             tab = table(mine, ["robots.count", "network.radius_m"], measures)
             for row, m in enumerate(measures):
                 ax = axes[row][col]

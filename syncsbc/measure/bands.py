@@ -193,15 +193,26 @@ def named_bands() -> list[str]:
     return sorted(p.name[: -len(".json")] for p in folder.iterdir() if p.name.endswith(".json"))
 
 
+def unknown_named_bands(spec: str) -> str | None:
+    """Why ``spec`` of the form ``builtin:NAME`` names no shipped set (None when it does, or is not of
+    that form)."""
+    if not str(spec).startswith(BUILTIN + ":"):
+        return None
+    name = str(spec)[len(BUILTIN) + 1:]
+    shipped = named_bands()
+    return None if name in shipped else f"no shipped bands named {name!r} (shipped: {', '.join(shipped)})"
+
+
 def load_bands(spec: str | Path) -> Bands:
     """Bands from ``"builtin"`` (the shipped defaults), ``"builtin:NAME"`` (a shipped set of
     :func:`named_bands`) or a JSON file path; UserError if missing or invalid."""
     if str(spec) == BUILTIN:
         return Bands.from_dict(json.loads(builtin_bands_text()), source="builtin bands")
     if str(spec).startswith(BUILTIN + ":"):
+        problem = unknown_named_bands(str(spec))
+        if problem:
+            raise UserError(problem, source="metrics.bands")
         name = str(spec)[len(BUILTIN) + 1:]
-        if name not in named_bands():
-            raise UserError(f"no shipped bands named {name!r} (shipped: {', '.join(named_bands())})", source="metrics.bands")
         text = resources.files("syncsbc.measure").joinpath("bands", f"{name}.json").read_text(encoding="utf-8")
         return Bands.from_dict(json.loads(text), source=f"builtin:{name} bands")
     path = Path(spec)

@@ -22,11 +22,11 @@ class MetricsConfig(Section):
     @classmethod
     def _shipped_name(cls, bands: str) -> str:
         """A ``builtin:NAME`` must name a shipped set (a path is checked when the run loads it)."""
-        if bands.startswith("builtin:"):
-            from ..measure.bands import named_bands
+        from ..measure.bands import unknown_named_bands
 
-            if bands[len("builtin:"):] not in named_bands():
-                raise ValueError(f"no shipped bands named {bands[len('builtin:'):]!r} (shipped: {', '.join(named_bands())})")
+        problem = unknown_named_bands(bands)
+        if problem:
+            raise ValueError(problem)
         return bands
 
 
