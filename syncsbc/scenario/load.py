@@ -10,6 +10,7 @@ import yaml
 from pydantic import ValidationError
 
 from ..errors import UserError
+from . import yamlio
 from .model import Scenario
 
 
@@ -21,10 +22,12 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     path = [part for part in key.strip().split(".") if part]
     if not path:
         raise UserError(f"override {text!r} has an empty key", source="--set")
+    if len(path) > yamlio.MAX_DEPTH or any(len(part) > 200 for part in path):
+        raise UserError(f"override key {key.strip()[:80]!r} is too long", source="--set")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ""
-    except yaml.YAMLError as exc:
-        raise UserError(f"value of {key!r} is not valid YAML: {exc}", source="--set") from None
+        value = yamlio.load_text(raw, f"--set {key.strip()}") if raw.strip() else ""
+    except UserError as exc:
+        raise UserError(str(exc).removeprefix(f"--set {key.strip()}: "), source="--set", field=key.strip()) from None
     return path, value
 
 
@@ -75,20 +78,24 @@ def deep_merge(base: dict, top: dict) -> dict:
     return out
 
 
-def read_yaml(path: Path) -> dict:
-    """Read a YAML mapping from ``path``, resolving its ``include:`` list (paths relative to the file)."""
+#: Deepest chain of ``include:`` files (a file that includes one that includes ... ).
+MAX_INCLUDE_DEPTH = 16
+#: Most files one scenario may read through includes, itself included.
+MAX_INCLUDE_FILES = 256
+
+
+def read_yaml(path: Path, _chain: tuple[Path, ...] = (), _count: list[int] | None = None) -> dict:
+    """Read a YAML mapping from ``path``, resolving its ``include:`` list (paths relative to the file).
+
+    Includes may nest :data:`MAX_INCLUDE_DEPTH` deep and read :data:`MAX_INCLUDE_FILES` files in all; a file
+    that includes itself, directly or through others, is an error naming the cycle.
+    """
     path = Path(path)
-    if not path.is_file():
-        raise UserError("file not found" if not path.exists() else "not a file", source=str(path))
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise UserError(f"invalid YAML: {where}{problem}", source=str(path)) from None
-    except UnicodeDecodeError:
-        raise UserError("not a text file", source=str(path)) from None
+    count = [0] if _count is None else _count
+    count[0] += 1
+    if count[0] > MAX_INCLUDE_FILES:
+        raise UserError(f"includes read more than {MAX_INCLUDE_FILES} files", source=str(path), field="include")
+    data = yamlio.read_file(path)
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -96,11 +103,18 @@ def read_yaml(path: Path) -> dict:
     includes = data.pop("include", []) or []
     if isinstance(includes, str):
         includes = [includes]
-    if not isinstance(includes, list):
+    if not isinstance(includes, list) or not all(isinstance(inc, str) and inc for inc in includes):
         raise UserError("'include' must be a path or a list of paths", source=str(path), field="include")
+    chain = _chain + (path.resolve(),)
     merged: dict = {}
     for inc in includes:
-        merged = deep_merge(merged, read_yaml(path.parent / str(inc)))
+        target = path.parent / inc
+        if target.resolve() in chain:
+            names = " -> ".join(p.name for p in chain[chain.index(target.resolve()):]) + f" -> {target.name}"
+            raise UserError(f"include cycle: {names}", source=str(path), field="include")
+        if len(chain) >= MAX_INCLUDE_DEPTH:
+            raise UserError(f"includes nest deeper than {MAX_INCLUDE_DEPTH} files", source=str(path), field="include")
+        merged = deep_merge(merged, read_yaml(target, chain, count))
     return deep_merge(merged, data)
 
 

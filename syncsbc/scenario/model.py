@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
-from .base import Section
+from .base import Section, check_name
 from .behavior import BehaviorConfig, ControlConfig
 from .classifier import ClassifierConfig
 from .faults import FaultsConfig, check_faults
@@ -33,6 +33,11 @@ class Scenario(Section):
     network: NetworkConfig = Field(default_factory=NetworkConfig)
     faults: FaultsConfig = Field(default_factory=FaultsConfig)
     protocol: ProtocolConfig = Field(default_factory=ProtocolConfig)
+
+    @field_validator("name")
+    @classmethod
+    def _plain_name(cls, name: str) -> str:
+        return check_name(name)
 
     @model_validator(mode="after")
     def _cross_checks(self) -> "Scenario":

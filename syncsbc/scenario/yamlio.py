@@ -1,0 +1,171 @@
+"""Reading untrusted YAML: one bounded loader for scenario, sweep and tune files and run directories.
+
+Before anything is built the loader checks the file size, the nesting depth, the number of nodes the
+document expands to (aliases counted every time they are used, so an alias bomb is refused while it is
+still a few kilobytes) and duplicate keys. Only plain data comes back: mappings, lists, strings, numbers,
+booleans and null (``!!binary`` and ``!!set`` are refused; a date stays the string it was written as).
+Every problem is a one-line :class:`~syncsbc.errors.UserError` naming the file, the line and the key.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+from yaml.composer import Composer
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+
+from ..errors import UserError
+
+#: Largest YAML file read, bytes.
+MAX_FILE_BYTES = 4 * 1024 * 1024
+#: Deepest nesting of mappings and lists.
+MAX_DEPTH = 64
+#: Most nodes a document may expand to (every use of an alias counts its whole subtree again).
+MAX_NODES = 1_000_000
+#: Longest scalar (a string or a number written out), characters.
+MAX_SCALAR_CHARS = 1_000_000
+
+
+class _Refused(yaml.YAMLError):
+    """A bound or rule of this loader, raised at the node that breaks it."""
+
+    def __init__(self, problem: str, node: Node | None):
+        super().__init__(problem)
+        self.problem = problem
+        self.problem_mark = node.start_mark if node is not None else None
+
+
+class BoundedLoader(yaml.SafeLoader):
+    """SafeLoader with a depth bound while composing (no recursion runs deep) and no duplicate keys."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):  # type: ignore[override]
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _Refused(f"nested deeper than {MAX_DEPTH} levels", None if parent is None else parent)
+            return Composer.compose_node(self, parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):  # type: ignore[override]
+        if isinstance(node, MappingNode):
+            seen: dict[Any, Node] = {}
+            for key_node, _ in node.value:  # the node's own keys (a '<<' merge may be overridden)
+                if isinstance(key_node, ScalarNode) and key_node.tag != "tag:yaml.org,2002:merge":
+                    key = self.construct_scalar(key_node)
+                    if key in seen and key_node.tag == seen[key].tag:
+                        raise _Refused(f"duplicate key {key!r} (first on line {seen[key].start_mark.line + 1})", key_node)
+                    seen[key] = key_node
+        return super().construct_mapping(node, deep=deep)
+
+
+def _refuse(loader: yaml.SafeLoader, node: Node) -> Any:
+    raise _Refused(f"the YAML tag {node.tag.replace('tag:yaml.org,2002:', '!!')} is not supported", node)
+
+
+def _timestamp_as_text(loader: yaml.SafeLoader, node: Node) -> str:
+    return loader.construct_scalar(node)
+
+
+BoundedLoader.add_constructor("tag:yaml.org,2002:binary", _refuse)
+BoundedLoader.add_constructor("tag:yaml.org,2002:set", _refuse)
+BoundedLoader.add_constructor("tag:yaml.org,2002:timestamp", _timestamp_as_text)
+
+
+def _check_size(root: Node) -> None:
+    """Count the nodes ``root`` expands to (aliases share nodes, so memoise per node), refusing past MAX_NODES."""
+    sizes: dict[int, int] = {}
+    # iterative post-order walk: a node's size is 1 + its children's (a shared child counts each time)
+    stack: list[tuple[Node, bool]] = [(root, False)]
+    on_path: set[int] = set()
+    while stack:
+        node, expanded = stack.pop()
+        key = id(node)
+        if key in sizes:
+            continue
+        if isinstance(node, ScalarNode):
+            if len(node.value) > MAX_SCALAR_CHARS:
+                raise _Refused(f"a value longer than {MAX_SCALAR_CHARS} characters", node)
+            sizes[key] = 1
+            continue
+        children = [c for pair in node.value for c in pair] if isinstance(node, MappingNode) else list(node.value)
+        if not expanded:
+            if key in on_path:
+                raise _Refused("a recursive alias (a node that contains itself)", node)
+            on_path.add(key)
+            stack.append((node, True))
+            for child in children:
+                if id(child) not in sizes:
+                    if id(child) in on_path:
+                        raise _Refused("a recursive alias (a node that contains itself)", child)
+                    stack.append((child, False))
+            continue
+        on_path.discard(key)
+        total = 1 + sum(sizes[id(c)] for c in children)
+        if total > MAX_NODES:
+            raise _Refused(f"the document expands to more than {MAX_NODES} values (aliases count each use)", node)
+        sizes[key] = total
+
+
+def _where(exc: yaml.YAMLError) -> str:
+    mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+    return f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+
+
+def load_text(text: str, source: str) -> Any:
+    """Parse one YAML document from ``text`` within the bounds above; ``source`` names it in errors."""
+    if len(text) > MAX_FILE_BYTES:
+        raise UserError(f"larger than {MAX_FILE_BYTES // (1024 * 1024)} MiB", source=source)
+    loader = BoundedLoader(text)
+    try:
+        root = loader.get_single_node()
+        if root is None:
+            return None
+        _check_size(root)
+        return loader.construct_document(root)
+    except _Refused as exc:
+        raise UserError(f"invalid YAML: {_where(exc)}{exc.problem}", source=source) from None
+    except yaml.YAMLError as exc:
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise UserError(f"invalid YAML: {_where(exc)}{' '.join(str(problem).split())}", source=source) from None
+    except (ValueError, OverflowError, RecursionError, TypeError) as exc:  # e.g. an integer of 5000 digits
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UserError(f"invalid YAML value: {first}", source=source) from None
+    finally:
+        loader.dispose()
+
+
+def read_text(path: Path) -> str:
+    """The UTF-8 text of ``path``; a missing, huge, binary or non-UTF-8 file is a one-line UserError."""
+    path = Path(path)
+    src = str(path)
+    if not path.exists():
+        raise UserError("file not found", source=src)
+    if not path.is_file():
+        raise UserError("not a file", source=src)
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise UserError(f"larger than {MAX_FILE_BYTES // (1024 * 1024)} MiB ({size} bytes)", source=src)
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise UserError(f"cannot read: {exc.strerror or exc}", source=src) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise UserError(f"line {line}: not UTF-8 text (byte 0x{raw[exc.start]:02x}); save the file as UTF-8", source=src) from None
+    if "\x00" in text:
+        raise UserError("not a text file (it holds NUL bytes)", source=src)
+    return text.removeprefix("\ufeff")
+
+
+def read_file(path: Path) -> Any:
+    """Read and parse the YAML file ``path`` (see :func:`read_text` and :func:`load_text`)."""
+    return load_text(read_text(path), str(path))
