@@ -34,10 +34,14 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from ..errors import UserError
-from ..scenario import load_scenario, parse_override
+from ..scenario import load_scenario, parse_override, yamlio
+from ..scenario.base import check_name
 
 #: Fields of summary.json that depend on the wall clock; everything else is deterministic.
 WALL_CLOCK_FIELDS = ("wall_time_s", "real_time_factor")
+
+#: Most runs one sweep or tune file may expand to (grid points x seeds); checked before any is built.
+MAX_RUNS = 100_000
 
 #: Metrics written to summary.csv when a sweep file names none (dotted paths into summary.json).
 DEFAULT_METRICS = ("t_gt_s", "sync.delta_s", "sync.concluded", "messages.sent")
@@ -82,11 +86,25 @@ class RunSet(BaseModel):
                 raise ValueError(f"zipped lists are empty: {', '.join(lengths)}")
         return zipped
 
+    @field_validator("name")
+    @classmethod
+    def _plain_name(cls, name: str | None) -> str | None:
+        return None if name is None else check_name(name)
+
+    @field_validator("seeds", mode="before")
+    @classmethod
+    def _seeds(cls, seeds: Any) -> Any:
+        if isinstance(seeds, bool) or (isinstance(seeds, list) and any(isinstance(s, bool) for s in seeds)):
+            raise ValueError("a seed is a number, not true/false")
+        if isinstance(seeds, int) and not 1 <= seeds <= MAX_RUNS:
+            raise ValueError(f"a seed count must be between 1 and {MAX_RUNS}")
+        if isinstance(seeds, list) and len(seeds) > MAX_RUNS:
+            raise ValueError(f"more than {MAX_RUNS} seeds")
+        return seeds
+
     @field_validator("seeds")
     @classmethod
-    def _seeds(cls, seeds: int | list[int] | None) -> int | list[int] | None:
-        if isinstance(seeds, int) and seeds < 1:
-            raise ValueError("a seed count must be at least 1")
+    def _seed_values(cls, seeds: int | list[int] | None) -> int | list[int] | None:
         if isinstance(seeds, list):
             if not seeds:
                 raise ValueError("empty list of seeds")
@@ -153,12 +171,7 @@ def format_override(key: str, value: Any) -> str:
 
 def read_run_set(path: Path, model: type[RunSet]) -> RunSet:
     """Parse and validate a sweep (or tune) file; a problem is a one-line UserError naming file and field."""
-    if not path.is_file():
-        raise UserError("file not found" if not path.exists() else "not a file", source=str(path))
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise UserError(f"invalid YAML: {str(exc).splitlines()[0]}", source=str(path)) from None
+    data = yamlio.read_file(path)
     if not isinstance(data, dict):
         raise UserError("expected a mapping at the top level", source=str(path))
     try:
@@ -202,6 +215,23 @@ def points(run_set: RunSet) -> list[dict[str, Any]]:
     return [dict(kv for part in combo for kv in part.items()) for combo in itertools.product(*axes)]
 
 
+def count_runs(run_set: RunSet, source: str) -> int:
+    """Grid points x seeds, computed from the list lengths alone; over MAX_RUNS is a UserError (nothing is built)."""
+    n = len(run_set.seed_list()) if not isinstance(run_set.seeds, int) else run_set.seeds
+    field_name = "seeds"
+    for key, values in (run_set.grid or {}).items():
+        n *= len(values)
+        field_name = f"grid.{key}"
+        if n > MAX_RUNS:
+            break
+    for group in run_set.zip_groups():
+        n *= len(next(iter(group.values())))
+        field_name = "zip"
+    if n > MAX_RUNS:
+        raise UserError(f"expands to {n} runs; at most {MAX_RUNS} per file", source=source, field=field_name)
+    return n
+
+
 def spec_id(scenario: dict[str, Any], overrides: tuple[str, ...]) -> str:
     """12 hex digits of SHA-256 over the resolved scenario and the overrides (canonical JSON)."""
     blob = json.dumps({"scenario": scenario, "overrides": list(overrides)}, sort_keys=True, separators=(",", ":"))
@@ -212,6 +242,7 @@ def expand(run_set: RunSet, base_dir: Path, extra_overrides: list[str] = (), sou
     """Every (point, seed) as a validated RunSpec; a field the scenario lacks is a UserError naming the override."""
     extra = list(extra_overrides)
     _check_keys(run_set, extra, source)
+    count_runs(run_set, source)
     base = base_dir / run_set.scenario
     fixed = [format_override(k, v) for k, v in run_set.set.items()] + extra
     specs: list[RunSpec] = []
@@ -242,8 +273,13 @@ def load_sweep(path: str | Path, extra_overrides: list[str] = ()) -> Sweep:
     for metric in sweep_file.metrics:
         if not metric or any(not part for part in metric.split(".")):
             raise UserError(f"bad metric path {metric!r}", source=str(path), field="metrics")
+    name = sweep_file.name or path.stem
+    try:
+        check_name(name)
+    except ValueError as exc:
+        raise UserError(f"{exc}; give the sweep a 'name:'", source=str(path), field="name") from None
     return Sweep(
-        name=sweep_file.name or path.stem, source=str(path), base=str(path.parent / sweep_file.scenario),
+        name=name, source=str(path), base=str(path.parent / sweep_file.scenario),
         specs=specs, metrics=list(sweep_file.metrics), param_keys=sweep_file.varied_keys(),
     )
 
