@@ -27,6 +27,7 @@ from typing import ClassVar
 import numpy as np
 import simpy
 
+from syncsbc.core.rng import RandomStreams
 from syncsbc.measure.messages import summarize
 from syncsbc.net.draws import Draws
 from syncsbc.net.graph import hearing_digraph
@@ -35,7 +36,6 @@ from syncsbc.net.medium import Medium
 from syncsbc.protocols.base import Message
 from syncsbc.scenario.faults import FaultsConfig
 from syncsbc.scenario.network import NetworkConfig
-from syncsbc.sim.rng import RandomStreams
 
 RADIUS_M = 0.8
 LOSS_P = 0.1

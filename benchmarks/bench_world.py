@@ -31,10 +31,10 @@ import time
 
 import numpy as np
 
+from syncsbc.core.rng import RandomStreams
 from syncsbc.scenario.world import ArenaConfig, PhysicsConfig, RandomPlacement, RobotsConfig, SensorConfig
 from syncsbc.sim.controllers import KNOWN_CONTROLLERS
 from syncsbc.sim.placement import initial_poses
-from syncsbc.sim.rng import RandomStreams
 from syncsbc.sim import sensors as sensors_mod
 from syncsbc.sim.sensors import TofSensor
 from syncsbc.sim.world import World

@@ -6,9 +6,9 @@ import math
 
 import pytest
 
+from syncsbc.core.rng import RandomStreams
 from syncsbc.net.faults import CrashEvent, FaultTimeline
 from syncsbc.scenario.faults import FaultsConfig
-from syncsbc.sim.rng import RandomStreams
 
 
 def timeline(n=8, seed=0, **kw):

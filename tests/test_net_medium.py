@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 import simpy
 
+from syncsbc.core.rng import RandomStreams
 from syncsbc.net.journal import MessageJournal
 from syncsbc.net.medium import Medium
 from syncsbc.net.occlusion import arena_walls
 from syncsbc.net.scripted import Beacon, run_scripted
 from syncsbc.scenario.faults import FaultsConfig
 from syncsbc.scenario.network import NetworkConfig
-from syncsbc.sim.rng import RandomStreams
 
 
 def net(**kw) -> NetworkConfig:

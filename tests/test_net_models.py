@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from syncsbc.core.rng import RandomStreams
 from syncsbc.net.draws import BLOCK, Draws
 from syncsbc.net.models import latency_model, loss_model
 from syncsbc.scenario.network import NetworkConfig
-from syncsbc.sim.rng import RandomStreams
 
 
 def latency(**kw):

@@ -19,8 +19,8 @@ from functools import cached_property
 
 import numpy as np
 
+from ..core.rng import RandomStreams
 from ..scenario.faults import FaultsConfig
-from ..sim.rng import RandomStreams
 
 
 @dataclass(frozen=True)

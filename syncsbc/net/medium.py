@@ -31,10 +31,10 @@ import numpy as np
 import simpy
 from simpy.events import NORMAL, Event
 
+from ..core.rng import RandomStreams
 from ..protocols.base import Message
 from ..scenario.faults import FaultsConfig
 from ..scenario.network import NetworkConfig
-from ..sim.rng import RandomStreams
 from .capacity import Collisions, TxQueues
 from .draws import Draws
 from .faults import FaultTimeline, LinkState

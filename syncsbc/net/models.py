@@ -12,6 +12,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from ..core.rng import RandomStreams
 from ..scenario.network import (
     BernoulliLoss,
     ConstantLatency,
@@ -23,7 +24,6 @@ from ..scenario.network import (
     PerLinkLatency,
     UniformLatency,
 )
-from ..sim.rng import RandomStreams
 from .draws import Draws
 
 # --------------------------------------------------------------------------- latency

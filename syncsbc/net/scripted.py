@@ -18,10 +18,10 @@ from typing import Callable, ClassVar, Iterable, Sequence
 import numpy as np
 import simpy
 
+from ..core.rng import RandomStreams
 from ..protocols.base import Message
 from ..scenario.faults import FaultsConfig
 from ..scenario.network import NetworkConfig
-from ..sim.rng import RandomStreams
 from .faults import FaultTimeline
 from .journal import MessageJournal
 from .medium import Medium

@@ -10,7 +10,7 @@ at the first tick after the control update (a causal delay below one tick). Othe
 (the radio medium, on-board protocol stacks) schedule their own events on the same heap.
 
 Random streams: ``placement``, ``actuation/i``, ``sensor_noise/i``, ``sensor_phase``,
-``control_phase`` from one root seed (see :mod:`syncsbc.sim.rng`).
+``control_phase`` from one root seed (see :mod:`syncsbc.core.rng`).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from typing import Callable
 import numpy as np
 import simpy
 
+from ..core.rng import RandomStreams
 from ..measure.bands import load_bands
 from ..measure.convergence import ConvergenceDetector
 from ..measure.metrics import swarm_metrics
@@ -28,7 +29,6 @@ from ..scenario import Scenario
 from .placement import initial_poses
 from .recorder import Recorder
 from .result import RunResult
-from .rng import RandomStreams
 from .schedule import BehaviorSchedule
 from .sensors import TofSensor
 from .world import World
