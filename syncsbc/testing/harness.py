@@ -1,9 +1,11 @@
-"""An in-memory network for protocol instances: no simulator, no physics, deterministic.
+"""Run N protocol instances without the simulator: no physics, deterministic.
 
-``Harness`` runs N protocols over a static or scripted graph. It owns time (one event heap), the
-timers the protocols set, periodic predictions, and broadcast delivery with seeded Bernoulli loss,
-fixed-plus-exponential delay (so messages reorder) and duplication. Everything random comes from
-one ``numpy`` generator seeded by ``seed``, drawn in a fixed order: same inputs, same ``Trace``.
+``Harness`` hosts each protocol in a :class:`~syncsbc.host.ProtocolHost` (the simulator's host: same
+timers, same action rule) over a network port (:mod:`syncsbc.testing.network`): by default a static or
+scripted graph with seeded Bernoulli loss, fixed-plus-exponential delay (so messages reorder) and
+duplication on a bare event heap, or the simulator's radio medium (``MediumNetwork``). It adds periodic
+predictions and staggered starts. Everything random comes from seeded generators drawn in a fixed
+order: same inputs, same ``Trace``.
 
 >>> from syncsbc.protocols import ESB
 >>> from syncsbc.testing import Harness, complete, noisy_predictions
@@ -11,30 +13,30 @@ one ``numpy`` generator seeded by ``seed``, drawn in a fixed order: same inputs,
 >>> trace = h.run(40.0)
 >>> sorted(set(trace.final("s")))
 [(False, True, False)]
+
+The same four robots over the radio medium, 0.5 m apart on a line with a 1 m radius:
+
+>>> from syncsbc.scenario.network import NetworkConfig
+>>> from syncsbc.testing import MediumNetwork
+>>> radio = MediumNetwork(NetworkConfig(radius_m=1.0), [[0.5 * i, 0.0] for i in range(4)], seed=1)
+>>> trace = Harness([ESB(i, 3) for i in range(4)], radio, predictions=noisy_predictions(1, 3)).run(40.0)
+>>> sorted(set(trace.final("s")))
+[(False, True, False)]
 """
 
 from __future__ import annotations
 
-import heapq
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from syncsbc.host import ProtocolHost, RobotClock, call_at
 from syncsbc.measure.sync import SyncMetrics, series_from_changes, sync_metrics
-from syncsbc.protocols.base import (
-    Broadcast,
-    CancelTimer,
-    InternalBeliefChanged,
-    MessageReceived,
-    PredictionReady,
-    Protocol,
-    ProtocolView,
-    SetTimer,
-    Started,
-    SyncBeliefChanged,
-    TimerFired,
-)
+from syncsbc.protocols.base import MessageReceived, PredictionReady, Protocol, ProtocolView
+
+from .network import GraphNetwork
 
 #: (robot, global time s) -> class probabilities, or None for "no prediction now".
 PredictionFn = Callable[[int, float], "np.ndarray | None"]
@@ -110,11 +112,16 @@ class Trace:
 class Harness:
     """Run ``protocols`` (robot i is ``protocols[i]``, whose ``robot_id`` must be i) over ``graph``.
 
-    ``predictions`` is called every ``prediction_period_s`` per robot (phases staggered by robot);
-    ``loss`` and ``duplicate`` are per-delivery probabilities; a delivery takes ``delay_s`` plus an
-    exponential with mean ``jitter_s``; ``start_s[i]`` is when robot i receives Started;
-    ``clock_offset_s[i]`` is added to global time to give robot i's local time. ``observer(robot,
-    local_t, event, actions, before_view, after_view)`` is called after every event when given.
+    ``graph`` is a communication graph (``StaticGraph``, ``ScriptedGraph``), run as a ``GraphNetwork``
+    with ``loss`` and ``duplicate`` (per-delivery probabilities), ``delay_s`` plus an exponential with
+    mean ``jitter_s`` per delivery and ``seed``; or a ready network (``GraphNetwork``, ``MediumNetwork``),
+    which then holds those settings itself. ``predictions`` is called every ``prediction_period_s`` per
+    robot (phases staggered by robot); ``start_s[i]`` is when robot i boots (it hears nothing before);
+    robot i's clock reads ``clock_offset_s[i] + (1 + clock_drift_ppm[i] 1e-6) t`` at global time t.
+    A network's crash events crash and restart robots; a restart without state builds the robot anew
+    with ``factory(robot_id)``. ``observer(robot, local_t, event, actions, before_view, after_view)``
+    is called after every event a robot handled, when given. A protocol's malformed or unknown
+    action raises ``syncsbc.host.ProtocolError``.
     """
 
     def __init__(
@@ -131,6 +138,8 @@ class Harness:
         seed: int = 0,
         start_s: Sequence[float] | None = None,
         clock_offset_s: Sequence[float] | None = None,
+        clock_drift_ppm: Sequence[float] | None = None,
+        factory: Callable[[int], Protocol] | None = None,
         record_events: bool = False,
         observer: Callable[..., None] | None = None,
     ):
@@ -140,98 +149,86 @@ class Harness:
         for i, p in enumerate(protocols):
             if p.robot_id != i:
                 raise ValueError(f"protocols[{i}] has robot_id {p.robot_id}")
-        if not (0 <= loss <= 1 and 0 <= duplicate <= 1) or delay_s < 0 or jitter_s < 0:
-            raise ValueError("loss, duplicate in [0, 1]; delay_s, jitter_s >= 0")
-        self.protocols = list(protocols)
+        if hasattr(graph, "broadcast"):
+            if loss or delay_s or jitter_s or duplicate:
+                raise ValueError("loss, delay_s, jitter_s and duplicate belong to the network given")
+            self.network = graph
+        else:
+            self.network = GraphNetwork(graph, loss=loss, delay_s=delay_s, jitter_s=jitter_s, duplicate=duplicate,
+                                        seed=seed)
         self.graph = graph
         self.predictions = predictions
         self.prediction_period_s = float(prediction_period_s)
-        self.loss, self.duplicate = float(loss), float(duplicate)
-        self.delay_s, self.jitter_s = float(delay_s), float(jitter_s)
-        self.rng = np.random.default_rng(seed)
         self.start_s = list(start_s) if start_s is not None else [0.0] * n
-        self.offsets = list(clock_offset_s) if clock_offset_s is not None else [0.0] * n
+        offsets = list(clock_offset_s) if clock_offset_s is not None else [0.0] * n
+        drifts = list(clock_drift_ppm) if clock_drift_ppm is not None else [0.0] * n
         self.record_events = record_events
         self.observer = observer
-        self._heap: list[tuple[float, int, int, str, Any]] = []
-        self._order = 0
-        self._timers: list[dict[str, int]] = [{} for _ in range(n)]
+        self.scheduler = self.network.scheduler
+        self.hosts = [
+            ProtocolHost(
+                p, scheduler=self.scheduler, broadcast=partial(self.network.broadcast, i),
+                clock=RobotClock(offsets[i], drifts[i]), factory=factory,
+                on_internal=self._internal, on_sync=self._sync,
+                observer=self._observe if (observer is not None or record_events) else None,
+            )
+            for i, p in enumerate(protocols)
+        ]
+        self.network.connect(self._deliver)
         m = protocols[0].n_classes if protocols else 0
         self.trace = Trace(n, m, 0.0, [[] for _ in range(n)], [[] for _ in range(n)], events=[[] for _ in range(n)])
 
-    def _push(self, t: float, robot: int, kind: str, payload: Any) -> None:
-        self._order += 1
-        heapq.heappush(self._heap, (t, self._order, robot, kind, payload))
+    @property
+    def protocols(self) -> list[Protocol]:
+        """Each robot's current protocol instance."""
+        return [h.protocol for h in self.hosts]
 
     def run(self, until_s: float) -> Trace:
         """Process every event up to and including ``until_s`` global seconds."""
-        n = len(self.protocols)
+        sched = self.scheduler
+        n = len(self.hosts)
         for i in range(n):
-            self._push(self.start_s[i], i, "start", None)
+            call_at(sched, self.start_s[i], self.hosts[i].boot)
             if self.predictions is not None:
                 phase = self.prediction_period_s * (i + 1) / (n + 1)
-                self._push(self.start_s[i] + phase, i, "predict", None)
-        while self._heap and self._heap[0][0] <= until_s:
-            t, _, robot, kind, payload = heapq.heappop(self._heap)
-            event = self._event(t, robot, kind, payload)
-            if event is not None:
-                self._handle(t, robot, event)
+                call_at(sched, self.start_s[i] + phase, partial(self._predict, i))
+        for ev in self.network.crash_events:
+            call_at(sched, ev.time_s, partial(self._fault, ev))
+        sched.run(until_s)
+        net = self.network
+        self.trace.sent = list(net.sent)
+        self.trace.delivered, self.trace.dropped, self.trace.duplicated = net.delivered, net.dropped, net.duplicated
         self.trace.until_s = until_s
-        self.trace.views = [p.view() for p in self.protocols]
+        self.trace.views = [h.protocol.view() for h in self.hosts]
         return self.trace
 
-    def _event(self, t: float, robot: int, kind: str, payload: Any):
-        if kind == "start":
-            self._timers[robot].clear()
-            return Started()
-        if kind == "predict":
-            self._push(t + self.prediction_period_s, robot, "predict", None)
-            p = self.predictions(robot, t)
-            return None if p is None else PredictionReady(np.asarray(p, dtype=float))
-        if kind == "timer":
-            name, token = payload
-            if self._timers[robot].get(name) != token:
-                return None  # replaced or cancelled
-            del self._timers[robot][name]
-            return TimerFired(name)
-        self.trace.delivered += 1
-        return MessageReceived(payload)
+    # ------------------------------------------------------------------ ports
 
-    def _handle(self, t: float, robot: int, event) -> None:
-        proto = self.protocols[robot]
-        local = t + self.offsets[robot]
-        before = proto.view() if self.observer is not None else None
-        actions = proto.handle(local, event)
+    def _internal(self, robot: int, t: float, b: tuple) -> None:
+        self.trace.b_changes[robot].append((t, tuple(b)))
+
+    def _sync(self, robot: int, t: float, s: tuple) -> None:
+        self.trace.s_changes[robot].append((t, tuple(s)))
+
+    def _deliver(self, robot: int, message) -> None:
+        self.hosts[robot].handle(MessageReceived(message))
+
+    def _predict(self, robot: int) -> None:
+        self.scheduler.call_later(self.prediction_period_s, partial(self._predict, robot))
+        p = self.predictions(robot, self.scheduler.now())
+        if p is not None:
+            self.hosts[robot].handle(PredictionReady(np.asarray(p, dtype=float)))
+
+    def _fault(self, ev) -> None:
+        host = self.hosts[ev.robot]
+        self.network.set_crashed(ev.robot, ev.crashed)
+        if ev.crashed:
+            host.crash()
+        else:
+            host.restart(ev.keep_state)
+
+    def _observe(self, robot: int, local: float, event, actions, before, after) -> None:
         if self.record_events:
             self.trace.events[robot].append((local, event))
-        for action in actions:
-            if isinstance(action, SetTimer):
-                token = self._order + 1
-                self._timers[robot][action.name] = token
-                self._push(t + action.delay_s, robot, "timer", (action.name, token))
-            elif isinstance(action, CancelTimer):
-                self._timers[robot].pop(action.name, None)
-            elif isinstance(action, Broadcast):
-                self._broadcast(t, robot, action.message)
-            elif isinstance(action, InternalBeliefChanged):
-                self.trace.b_changes[robot].append((t, tuple(action.b)))
-            elif isinstance(action, SyncBeliefChanged):
-                self.trace.s_changes[robot].append((t, tuple(action.s)))
-            else:
-                raise TypeError(f"robot {robot} returned an unknown action {action!r}")
         if self.observer is not None:
-            self.observer(robot, local, event, actions, before, proto.view())
-
-    def _delay(self) -> float:
-        return self.delay_s + (self.rng.exponential(self.jitter_s) if self.jitter_s > 0 else 0.0)
-
-    def _broadcast(self, t: float, sender: int, message) -> None:
-        self.trace.sent.append((t, sender, message.kind, message.size_bytes()))
-        for j in sorted(self.graph.neighbours(sender, t)):
-            if self.loss > 0 and self.rng.random() < self.loss:
-                self.trace.dropped += 1
-                continue
-            self._push(t + self._delay(), j, "deliver", message)
-            if self.duplicate > 0 and self.rng.random() < self.duplicate:
-                self.trace.duplicated += 1
-                self._push(t + self._delay(), j, "deliver", message)
+            self.observer(robot, local, event, actions, before, after)

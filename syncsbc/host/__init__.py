@@ -1,0 +1,18 @@
+"""One host for every way a protocol runs: timers in local time, radio and belief ports, one action rule.
+
+``ProtocolHost`` (``host.py``) hosts one robot's protocol instance; ``Scheduler`` and its SimPy and heap
+implementations (``scheduler.py``) are its time port; ``RobotClock`` (``clock.py``) turns global time
+into the robot's local time; ``ProtocolError`` and the checks (``actions.py``) are the one rule for
+what a protocol may answer. The simulator's on-board pipeline, the in-memory harness, the conformance
+driver and the scripted radio runner all host protocols through it.
+"""
+
+from .actions import ProtocolError
+from .clock import IDEAL, RobotClock
+from .host import ProtocolHost
+from .scheduler import HeapScheduler, Scheduler, SimPyScheduler, call_at
+
+__all__ = [
+    "ProtocolHost", "ProtocolError", "RobotClock", "IDEAL", "Scheduler", "SimPyScheduler", "HeapScheduler",
+    "call_at",
+]

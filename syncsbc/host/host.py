@@ -1,0 +1,214 @@
+"""One robot's protocol instance, hosted behind ports.
+
+A :class:`ProtocolHost` owns what a protocol must not: time, timers, the radio and the logs. It hands
+each event to the protocol with the robot's *local* time (its :class:`~syncsbc.host.clock.RobotClock`
+reading of the scheduler's global time) and carries out the actions, checked by the one rule of
+:mod:`syncsbc.host.actions`:
+
+* ``Broadcast`` -> the ``broadcast(message)`` port;
+* ``SetTimer(name, delay)`` -> an entry in the timer table, due ``delay`` local seconds from now. A
+  re-set replaces the pending timer of that name (each entry is a token; a firing whose token is no
+  longer in the table is dropped), ``CancelTimer`` removes it, a crash or a (re)start empties the
+  table, and the protocol hears ``TimerFired(name)`` when it falls due;
+* ``InternalBeliefChanged`` / ``SyncBeliefChanged`` -> the ``on_internal`` / ``on_sync`` hooks, called
+  as ``hook(robot, t_global, belief)``; ``on_view(robot, t_global, view)`` is called once per event that
+  was a prediction or changed a belief (the simulator's beliefs.csv);
+* ``observer(robot, local_t, event, actions, before_view, after_view)``, when given, is called after
+  every event the protocol handled (the harness's and the kit's watch on invariants).
+
+Lifecycle: events reach the protocol only between ``boot()`` and ``crash()`` (a robot that is not
+running hears nothing); ``restart(keep_state)`` comes back with the same instance or a fresh one from
+``factory(robot)``, and delivers ``Started``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+from ..protocols.base import (
+    Broadcast,
+    CancelTimer,
+    InternalBeliefChanged,
+    Message,
+    MessageReceived,
+    PredictionReady,
+    Protocol,
+    SetTimer,
+    Started,
+    SyncBeliefChanged,
+    TimerFired,
+)
+from .actions import ProtocolError, belief_problem, delay_problem, message_problem, timer_name_problem
+from .clock import IDEAL, RobotClock
+from .scheduler import Scheduler
+
+BeliefHook = Callable[[int, float, tuple], None]
+ViewHook = Callable[[int, float, Any], None]
+Observer = Callable[[int, float, Any, list, Any, Any], None]
+
+
+class _Timer:
+    """A pending timer: its global due time; the object itself is the token a firing must match."""
+
+    __slots__ = ("due_s",)
+
+    def __init__(self, due_s: float):
+        self.due_s = due_s
+
+
+class ProtocolHost:
+    """Host ``protocol`` (robot ``protocol.robot_id``) on ``scheduler`` with ``clock`` and the ports.
+
+    ``broadcast(message)`` sends on the robot's radio; ``factory(robot)`` builds a fresh instance for
+    ``restart(keep_state=False)``; the hooks are optional. The host starts not booted.
+    """
+
+    __slots__ = (
+        "protocol", "robot", "n_classes", "scheduler", "clock", "factory", "booted", "down",
+        "_broadcast", "_on_internal", "_on_sync", "_on_view", "_observer", "_timers", "_now", "_local", "_delay",
+    )
+
+    def __init__(
+        self,
+        protocol: Protocol,
+        *,
+        scheduler: Scheduler,
+        broadcast: Callable[[Message], Any],
+        clock: RobotClock = IDEAL,
+        factory: Callable[[int], Protocol] | None = None,
+        on_internal: BeliefHook | None = None,
+        on_sync: BeliefHook | None = None,
+        on_view: ViewHook | None = None,
+        observer: Observer | None = None,
+    ):
+        self.protocol = protocol
+        self.robot = int(protocol.robot_id)
+        self.n_classes = int(protocol.n_classes)
+        self.scheduler = scheduler
+        self.clock = clock
+        self.factory = factory
+        self.booted = False  #: Started has been delivered once
+        self.down = False  #: crashed and not yet restarted
+        self._broadcast = broadcast
+        self._on_internal = on_internal
+        self._on_sync = on_sync
+        self._on_view = on_view
+        self._observer = observer
+        self._timers: dict[str, _Timer] = {}
+        self._now = scheduler.now
+        self._local = clock.local_time
+        self._delay = clock.global_delay
+
+    # ------------------------------------------------------------------ lifecycle
+
+    @property
+    def running(self) -> bool:
+        """Whether events reach the protocol now."""
+        return self.booted and not self.down
+
+    def boot(self) -> list | None:
+        """The robot powers on: an empty timer table, then ``Started``."""
+        self.booted = True
+        self._timers.clear()
+        return self.handle(Started())
+
+    def crash(self) -> None:
+        """The robot stops: pending timers are dropped and nothing reaches it until ``restart``."""
+        self.down = True
+        self._timers.clear()
+
+    def restart(self, keep_state: bool = True) -> list | None:
+        """Back up after a crash with the same protocol state, or a fresh instance from ``factory``."""
+        self.down = False
+        if not keep_state:
+            if self.factory is None:
+                raise ValueError(f"robot {self.robot}: restart without state needs a factory")
+            self.protocol = self.factory(self.robot)
+        self._timers.clear()
+        return self.handle(Started())
+
+    # ------------------------------------------------------------------ events
+
+    def local_now(self) -> float:
+        """The robot's local time now, seconds."""
+        return self._local(self._now())
+
+    def predict(self, p) -> list | None:
+        return self.handle(PredictionReady(p))
+
+    def deliver(self, message: Message) -> list | None:
+        return self.handle(MessageReceived(message))
+
+    def due_timers(self) -> dict[str, float]:
+        """Pending timers: name -> global due time, seconds."""
+        return {name: entry.due_s for name, entry in self._timers.items()}
+
+    def fire(self, name: str) -> list | None:
+        """Fire the pending timer ``name`` now (for a runner that polls ``due_timers`` itself)."""
+        entry = self._timers.get(name)
+        if entry is None:
+            return None
+        return self._fire(name, entry)
+
+    def _fire(self, name: str, entry: _Timer) -> list | None:
+        if self._timers.get(name) is not entry:
+            return None  # re-set, cancelled, or dropped by a crash or restart
+        del self._timers[name]
+        return self.handle(TimerFired(name))
+
+    def handle(self, event) -> list | None:
+        """Give ``event`` to the protocol now and carry out its actions; None when the robot is not running."""
+        if self.down or not self.booted:
+            return None
+        t = self._now()
+        local = self._local(t)
+        protocol = self.protocol
+        before = protocol.view() if self._observer is not None else None
+        actions = protocol.handle(local, event)
+        if type(actions) is not list:
+            raise ProtocolError(self.robot, local, event, f"handle() returned {type(actions).__name__}, not a list")
+        changed = type(event) is PredictionReady
+        for a in actions:
+            if isinstance(a, Broadcast):
+                problem = message_problem(a.message, self.robot)
+                if problem:
+                    raise ProtocolError(self.robot, local, event, problem)
+                self._broadcast(a.message)
+            elif isinstance(a, SetTimer):
+                self._set_timer(t, local, event, a)
+            elif isinstance(a, CancelTimer):
+                problem = timer_name_problem(a, a.name, False)
+                if problem:
+                    raise ProtocolError(self.robot, local, event, problem)
+                self._timers.pop(a.name, None)
+            elif isinstance(a, InternalBeliefChanged):
+                problem = belief_problem(a, a.b, self.n_classes)
+                if problem:
+                    raise ProtocolError(self.robot, local, event, problem)
+                changed = True
+                if self._on_internal is not None:
+                    self._on_internal(self.robot, t, a.b)
+            elif isinstance(a, SyncBeliefChanged):
+                problem = belief_problem(a, a.s, self.n_classes)
+                if problem:
+                    raise ProtocolError(self.robot, local, event, problem)
+                changed = True
+                if self._on_sync is not None:
+                    self._on_sync(self.robot, t, a.s)
+            else:
+                raise ProtocolError(self.robot, local, event, f"unknown action {a!r}")
+        if changed and self._on_view is not None:
+            self._on_view(self.robot, t, protocol.view())
+        if self._observer is not None:
+            self._observer(self.robot, local, event, actions, before, protocol.view())
+        return actions
+
+    def _set_timer(self, t: float, local: float, event, a: SetTimer) -> None:
+        name, delay = a.name, a.delay_s
+        problem = timer_name_problem(a, name, True) or delay_problem(name, delay)
+        if problem:
+            raise ProtocolError(self.robot, local, event, problem)
+        d = self._delay(float(delay))
+        entry = _Timer(t + d)
+        self._timers[name] = entry
+        self.scheduler.call_later(d, lambda: self._fire(name, entry))
