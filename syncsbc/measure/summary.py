@@ -21,10 +21,12 @@ from __future__ import annotations
 import dataclasses
 import json
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 from ..core.jsonable import jsonable
 from ..errors import UserError
+
+B = TypeVar("B")
 
 #: The key the synchronization blocks write t_GT under.
 T_GT_KEY = "t_gt"
@@ -301,15 +303,7 @@ class Summary(_Block):
         """A summary from its JSON object (UserError naming the field when a value has the wrong type)."""
         if not isinstance(data, dict):
             raise UserError("expected a JSON object", source=source)
-        try:
-            return _adapter().validate_python(_legacy(data))
-        except Exception as exc:  # pydantic.ValidationError, without importing pydantic at module load
-            errors = getattr(exc, "errors", None)
-            if not callable(errors):
-                raise
-            first = errors()[0]
-            where = ".".join(str(p) for p in first["loc"])
-            raise UserError(f"{where}: {first['msg']}", source=source) from None
+        return load(cls, _legacy(data), source)
 
     def dumps(self) -> str:
         """The text of summary.json."""
@@ -338,16 +332,29 @@ def _legacy(data: dict[str, Any]) -> dict[str, Any]:
     return {**data, "sync": sync}
 
 
-_ADAPTER = None
+_ADAPTERS: dict[type, Any] = {}
 
 
-def _adapter():
-    global _ADAPTER
-    if _ADAPTER is None:
+def _adapter(cls: type = None):  # type: ignore[assignment]
+    cls = Summary if cls is None else cls
+    if cls not in _ADAPTERS:
         from pydantic import TypeAdapter
 
-        _ADAPTER = TypeAdapter(Summary)
-    return _ADAPTER
+        _ADAPTERS[cls] = TypeAdapter(cls)
+    return _ADAPTERS[cls]
+
+
+def load(cls: type[B], data: Any, source: str | None = None) -> B:
+    """A block of type ``cls`` from its JSON object: missing fields take their defaults, unknown keys are
+    ignored, a value of the wrong type is a UserError naming the field."""
+    from pydantic import ValidationError
+
+    try:
+        return _adapter(cls).validate_python(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "(top level)"
+        raise UserError(f"{where}: {first['msg']}", source=source) from None
 
 
 _CLASSES = (Summary, SegmentBlock, Switch, RobotFault, Duplicates, Bytes, Rates, Latency, MessageStats,
