@@ -8,6 +8,7 @@ from .base import Section, check_name
 from .behavior import BehaviorConfig, ControlConfig
 from .classifier import ClassifierConfig
 from .faults import FaultsConfig, check_faults
+from .limits import check_limits
 from .measure import MetricsConfig, OutputConfig
 from .network import NetworkConfig, check_network
 from .protocol import ProtocolConfig
@@ -41,6 +42,11 @@ class Scenario(Section):
 
     @model_validator(mode="after")
     def _cross_checks(self) -> "Scenario":
+        check_limits(self)
+        tick_hz = 1.0 / self.physics.dt_s
+        for where, rate in (("metrics.rate_hz", self.metrics.rate_hz), ("output.robots_rate_hz", self.output.robots_rate_hz)):
+            if rate > tick_hz * (1 + 1e-9):
+                raise ValueError(f"{where}: {rate:g} Hz is above the physics tick rate 1/physics.dt_s = {tick_hz:g} Hz")
         n = self.robots.count
         for i, ov in enumerate(self.behavior.overrides):
             bad = [r for r in ov.robots if not 0 <= r < n]

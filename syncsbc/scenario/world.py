@@ -8,6 +8,7 @@ from typing import Annotated, Literal, Union
 from pydantic import Field, model_validator
 
 from .base import Section
+from .overlap import first_overlap
 
 #: Default arena (metres) used with 8 robots in the lab's simulator.
 DEFAULT_ARENA_W_M = 1.71
@@ -146,11 +147,9 @@ def check_placement(arena: ArenaConfig, robots: RobotsConfig) -> None:
                     f"robots.placement.poses.{i}: ({pose.x_m}, {pose.y_m}) is not inside the "
                     f"{w:.3f} m x {h:.3f} m arena with the body radius {r} m"
                 )
-        for i in range(len(p.poses)):
-            for j in range(i + 1, len(p.poses)):
-                a, b = p.poses[i], p.poses[j]
-                if math.hypot(a.x_m - b.x_m, a.y_m - b.y_m) < 2 * r:
-                    raise ValueError(f"robots.placement.poses: robots {i} and {j} overlap")
+        pair = first_overlap([(pose.x_m, pose.y_m) for pose in p.poses], r)
+        if pair is not None:
+            raise ValueError(f"robots.placement.poses: robots {pair[0]} and {pair[1]} overlap")
     elif isinstance(p, GridPlacement):
         cols = p.columns_for(robots.count, w, r)
         rows = math.ceil(robots.count / cols)
