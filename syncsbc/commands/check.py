@@ -28,7 +28,8 @@ def register(app: typer.Typer) -> None:
         save: Path = typer.Option(None, "--save", help="Also write failing counterexamples as JSON into this folder."),
     ) -> None:
         """Check a protocol: deterministic, isolated, well formed, sizes declared, its own invariants, agreement."""
-        from syncsbc.protocols.registry import STACKS, resolve
+        from syncsbc.protocols.registry import STACKS
+        from syncsbc.scenario.plugins import PluginError, resolve_protocol
         from syncsbc.testing.checks import check_protocol
 
         if examples < 1:
@@ -39,8 +40,8 @@ def register(app: typer.Typer) -> None:
             raise UserError("must be at least 2", source="--robots")
         names = [protocol] if protocol else list(STACKS)
         try:
-            targets = [(name, resolve(name)) for name in names]
-        except LookupError as exc:
+            targets = [(name, resolve_protocol(name)) for name in names]
+        except PluginError as exc:
             raise UserError(str(exc), source="protocol") from None
 
         console = Console(highlight=False)

@@ -12,6 +12,7 @@ from pydantic import ValidationError
 from ..errors import UserError
 from . import yamlio
 from .model import Scenario
+from .plugins import canonical_reference
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:
@@ -142,9 +143,18 @@ def _is_union_tag(part: Any) -> bool:
     return isinstance(part, str) and (part in {"grid", "random", "explicit", "str"} or part[:1].isupper() or "[" in part)
 
 
-def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
+def scenario_from_dict(data: dict, source: str = "<scenario>", search_dirs: Iterable[str | Path] = ()) -> Scenario:
+    """Validate ``data``; a ``module:Class`` protocol is also looked for in ``search_dirs`` (the file's folder).
+
+    A ``protocol.stack`` naming an installed entry point (group ``syncsbc.protocols``) becomes its ``module:Class``.
+    """
+    protocol = data.get("protocol") if isinstance(data, dict) else None
+    if isinstance(protocol, dict) and isinstance(protocol.get("stack"), str):
+        reference = canonical_reference(protocol["stack"])
+        if ":" in reference and ":" not in protocol["stack"]:
+            data = {**data, "protocol": {**protocol, "stack": reference}}
     try:
-        return Scenario.model_validate(data)
+        return Scenario.model_validate(data, context={"search_dirs": tuple(search_dirs)})
     except ValidationError as exc:
         raise UserError(format_validation_error(exc), source=source) from None
 
@@ -164,7 +174,9 @@ def load_scenario(
         apply_override(data, keys, value)
     if seed is not None:
         data["seed"] = seed
-    return scenario_from_dict(data, source=str(path) if path is not None else "<defaults>")
+    if path is None:
+        return scenario_from_dict(data, source="<defaults>")
+    return scenario_from_dict(data, source=str(path), search_dirs=(Path(path).parent,))
 
 
 def dump_scenario(scenario: Scenario) -> str:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from .base import Section, check_name
 from .behavior import BehaviorConfig, ControlConfig
@@ -10,8 +10,9 @@ from .classifier import ClassifierConfig
 from .faults import FaultsConfig, check_faults
 from .limits import check_limits
 from .measure import MetricsConfig, OutputConfig
+from .plugins import PluginError, check_params, resolve_protocol
 from .network import NetworkConfig, check_network
-from .protocol import ProtocolConfig
+from .protocol import ProtocolConfig, default_protocol
 from .world import ArenaConfig, PhysicsConfig, RobotsConfig, SensorConfig, check_placement
 
 
@@ -33,7 +34,7 @@ class Scenario(Section):
     classifier: ClassifierConfig = Field(default_factory=ClassifierConfig)
     network: NetworkConfig = Field(default_factory=NetworkConfig)
     faults: FaultsConfig = Field(default_factory=FaultsConfig)
-    protocol: ProtocolConfig = Field(default_factory=ProtocolConfig)
+    protocol: ProtocolConfig = Field(default_factory=default_protocol)
 
     @field_validator("name")
     @classmethod
@@ -41,8 +42,18 @@ class Scenario(Section):
         return check_name(name)
 
     @model_validator(mode="after")
-    def _cross_checks(self) -> "Scenario":
+    def _cross_checks(self, info: ValidationInfo) -> "Scenario":
         check_limits(self)
+        if ":" in self.protocol.stack:  # a user protocol: import it and check its params now, not mid-run
+            search_dirs = (info.context or {}).get("search_dirs", ())
+            try:
+                protocol_class = resolve_protocol(self.protocol.stack, search_dirs)
+            except PluginError as exc:
+                raise ValueError(f"protocol.stack: {exc}") from None
+            try:
+                check_params(protocol_class, self.protocol.params)
+            except PluginError as exc:
+                raise ValueError(f"protocol.{exc}") from None
         tick_hz = 1.0 / self.physics.dt_s
         for where, rate in (("metrics.rate_hz", self.metrics.rate_hz), ("output.robots_rate_hz", self.output.robots_rate_hz)):
             if rate > tick_hz * (1 + 1e-9):
