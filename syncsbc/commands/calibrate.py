@@ -56,6 +56,9 @@ def register(app: typer.Typer) -> None:
         from ..measure.calibrate import calibrate as fit
         from ..report.rundir import RunDir
 
+        from .writable import ensure_writable_file
+
+        ensure_writable_file(out, "bands file")  # before reading a single run
         paths = _run_dirs(run_dirs)
         runs = [RunDir(p) for p in paths]
         names = [r.name for r in runs]
