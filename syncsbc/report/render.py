@@ -140,6 +140,12 @@ class _Scene:
         plt.close(self.fig)
 
 
+#: Bounds of the animation's options: resolution (dots per inch), frame rate (Hz) and length (frames).
+MIN_DPI, MAX_DPI = 10, 600
+MAX_FPS = 100.0
+MAX_FRAMES = 10_000
+
+
 def render_gif(
     run: RunDir | str | Path,
     out: str | Path | None = None,
@@ -156,10 +162,14 @@ def render_gif(
     Frames are robots.csv samples: every ``every``-th, thinned evenly to at most ``max_frames``; ``fps``
     frames per second of GIF. ``progress`` shows a rich progress bar on stderr.
     """
+    if not MIN_DPI <= dpi <= MAX_DPI:
+        raise UserError(f"must be between {MIN_DPI} and {MAX_DPI}", source="--dpi")
+    if not 0 < fps <= MAX_FPS:
+        raise UserError(f"must be above 0 and at most {MAX_FPS:g}", source="--fps")
+    if not 1 <= every or not 1 <= max_frames <= MAX_FRAMES:
+        raise UserError(f"--every must be at least 1 and --max-frames between 1 and {MAX_FRAMES}", source="render")
     run = run if isinstance(run, RunDir) else RunDir(run)
     out = Path(out) if out is not None else run.path / "run.gif"
-    if not fps > 0:
-        raise UserError("--fps must be positive")
     track = run.robots
     idx = frame_indices(len(track.time_s), every, max_frames)
     if len(idx) == 0:
