@@ -26,11 +26,14 @@ class ProtocolError(UserError):
     """A protocol answered an event with something the host cannot carry out.
 
     ``robot``, ``local_s`` (the robot's local time, seconds), ``event`` and ``reason`` say what and
-    where; ``check`` is the conformance check it fails (``well-formed``).
+    where; ``check`` is the conformance check it fails (``well-formed``, or ``sizes`` for an undeclared
+    message size); ``actions`` is everything ``handle()`` returned.
     """
 
-    def __init__(self, robot: int, local_s: float, event: Any, reason: str, check: str = "well-formed"):
+    def __init__(self, robot: int, local_s: float, event: Any, reason: str, check: str = "well-formed",
+                 actions: Any = None):
         self.robot = robot
+        self.actions = actions
         self.local_s = local_s
         self.event = event
         self.reason = reason

@@ -44,6 +44,8 @@ from .scheduler import Scheduler
 
 BeliefHook = Callable[[int, float, tuple], None]
 ViewHook = Callable[[int, float, Any], None]
+#: A stricter look at a broadcast payload: (check, reason) when it is refused, else None.
+MessageCheck = Callable[[Message, int], "tuple[str, str] | None"]
 Observer = Callable[[int, float, Any, list, Any, Any], None]
 
 
@@ -60,12 +62,14 @@ class ProtocolHost:
     """Host ``protocol`` (robot ``protocol.robot_id``) on ``scheduler`` with ``clock`` and the ports.
 
     ``broadcast(message)`` sends on the robot's radio; ``factory(robot)`` builds a fresh instance for
-    ``restart(keep_state=False)``; the hooks are optional. The host starts not booted.
+    ``restart(keep_state=False)``; the hooks are optional; ``check_message(message, robot)``, when given,
+    is a stricter look at each broadcast payload (the conformance kit's size checks) whose
+    ``(check, reason)`` raises a ProtocolError. The host starts not booted.
     """
 
     __slots__ = (
         "protocol", "robot", "n_classes", "scheduler", "clock", "factory", "booted", "down",
-        "_broadcast", "_on_internal", "_on_sync", "_on_view", "_observer", "_timers", "_now", "_local", "_delay",
+        "_broadcast", "_on_internal", "_on_sync", "_on_view", "_observer", "_check_message", "_timers", "_now", "_local", "_delay",
     )
 
     def __init__(
@@ -80,6 +84,7 @@ class ProtocolHost:
         on_sync: BeliefHook | None = None,
         on_view: ViewHook | None = None,
         observer: Observer | None = None,
+        check_message: MessageCheck | None = None,
     ):
         self.protocol = protocol
         self.robot = int(protocol.robot_id)
@@ -94,6 +99,7 @@ class ProtocolHost:
         self._on_sync = on_sync
         self._on_view = on_view
         self._observer = observer
+        self._check_message = check_message
         self._timers: dict[str, _Timer] = {}
         self._now = scheduler.now
         self._local = clock.local_time
@@ -143,6 +149,10 @@ class ProtocolHost:
         """Pending timers: name -> global due time, seconds."""
         return {name: entry.due_s for name, entry in self._timers.items()}
 
+    def cancel(self, name: str) -> None:
+        """Drop the pending timer ``name``, if any (what ``CancelTimer`` does)."""
+        self._timers.pop(name, None)
+
     def fire(self, name: str) -> list | None:
         """Fire the pending timer ``name`` now (for a runner that polls ``due_timers`` itself)."""
         entry = self._timers.get(name)
@@ -166,48 +176,53 @@ class ProtocolHost:
         before = protocol.view() if self._observer is not None else None
         actions = protocol.handle(local, event)
         if type(actions) is not list:
-            raise ProtocolError(self.robot, local, event, f"handle() returned {type(actions).__name__}, not a list")
+            raise ProtocolError(self.robot, local, event, f"handle() returned {type(actions).__name__}, not a list",
+                                actions=actions)
         changed = type(event) is PredictionReady
         for a in actions:
             if isinstance(a, Broadcast):
                 problem = message_problem(a.message, self.robot)
                 if problem:
-                    raise ProtocolError(self.robot, local, event, problem)
+                    raise ProtocolError(self.robot, local, event, problem, actions=actions)
+                if self._check_message is not None:
+                    refused = self._check_message(a.message, self.robot)
+                    if refused:
+                        raise ProtocolError(self.robot, local, event, refused[1], check=refused[0], actions=actions)
                 self._broadcast(a.message)
             elif isinstance(a, SetTimer):
-                self._set_timer(t, local, event, a)
+                self._set_timer(t, local, event, a, actions)
             elif isinstance(a, CancelTimer):
                 problem = timer_name_problem(a, a.name, False)
                 if problem:
-                    raise ProtocolError(self.robot, local, event, problem)
+                    raise ProtocolError(self.robot, local, event, problem, actions=actions)
                 self._timers.pop(a.name, None)
             elif isinstance(a, InternalBeliefChanged):
                 problem = belief_problem(a, a.b, self.n_classes)
                 if problem:
-                    raise ProtocolError(self.robot, local, event, problem)
+                    raise ProtocolError(self.robot, local, event, problem, actions=actions)
                 changed = True
                 if self._on_internal is not None:
                     self._on_internal(self.robot, t, a.b)
             elif isinstance(a, SyncBeliefChanged):
                 problem = belief_problem(a, a.s, self.n_classes)
                 if problem:
-                    raise ProtocolError(self.robot, local, event, problem)
+                    raise ProtocolError(self.robot, local, event, problem, actions=actions)
                 changed = True
                 if self._on_sync is not None:
                     self._on_sync(self.robot, t, a.s)
             else:
-                raise ProtocolError(self.robot, local, event, f"unknown action {a!r}")
+                raise ProtocolError(self.robot, local, event, f"unknown action {a!r}", actions=actions)
         if changed and self._on_view is not None:
             self._on_view(self.robot, t, protocol.view())
         if self._observer is not None:
             self._observer(self.robot, local, event, actions, before, protocol.view())
         return actions
 
-    def _set_timer(self, t: float, local: float, event, a: SetTimer) -> None:
+    def _set_timer(self, t: float, local: float, event, a: SetTimer, actions: list) -> None:
         name, delay = a.name, a.delay_s
         problem = timer_name_problem(a, name, True) or delay_problem(name, delay)
         if problem:
-            raise ProtocolError(self.robot, local, event, problem)
+            raise ProtocolError(self.robot, local, event, problem, actions=actions)
         d = self._delay(float(delay))
         entry = _Timer(t + d)
         self._timers[name] = entry

@@ -24,22 +24,19 @@ shared between robots).
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from syncsbc.host import ProtocolError, ProtocolHost
 from syncsbc.protocols.base import (
-    Broadcast,
-    CancelTimer,
     InternalBeliefChanged,
     Message,
     MessageReceived,
     PredictionReady,
     Protocol,
     ProtocolView,
-    SetTimer,
     Started,
     SyncBeliefChanged,
     TimerFired,
@@ -107,10 +104,6 @@ def class_state(cls: type) -> dict[str, Any]:
     return out
 
 
-def _is_belief(b: Any, m: int) -> bool:
-    return isinstance(b, tuple) and len(b) == m and all(isinstance(x, (bool, np.bool_)) for x in b) and sum(map(bool, b)) <= 1
-
-
 def check_message(message: Any, sender: int) -> tuple[str, str] | None:
     """(check, reason) when a broadcast message is ill formed or its size undeclared."""
     if not isinstance(message, Message):
@@ -151,8 +144,26 @@ def check_view(view: Any, m: int, b: tuple, s: tuple) -> str | None:
     return None
 
 
+class _DriverTime:
+    """The hosts' scheduler port under the driver: global time is the driver's ``t``. Deferred calls are
+    not queued: the driver fires due timers itself from the hosts' tables, in (due, robot, name) order."""
+
+    def __init__(self, driver: "Driver"):
+        self._driver = driver
+
+    def now(self) -> float:
+        return self._driver.t
+
+    def call_later(self, delay_s: float, fn: Callable[[], None]) -> None:
+        return None
+
+
 class Driver:
-    """Run a schedule incrementally (``apply``), then ``finish``; ``failure`` holds the first violation."""
+    """Run a schedule incrementally (``apply``), then ``finish``; ``failure`` holds the first violation.
+
+    Each robot runs in a ``syncsbc.host.ProtocolHost`` (the simulator's host), so actions are checked by
+    the host's one rule; the driver adds the message-size checks on top (``check_message``).
+    """
 
     def __init__(self, factory: Callable[[int], Protocol], n_robots: int, n_classes: int):
         self.factory = factory
@@ -163,7 +174,6 @@ class Driver:
         self.robots: list[Protocol] = []
         self.logs: list[list[tuple[float, Any]]] = [[] for _ in range(self.n)]
         self.outputs: list[list[Any]] = [[] for _ in range(self.n)]
-        self.timers: list[dict[str, float]] = [{} for _ in range(self.n)]
         self.beliefs: list[tuple[tuple, tuple]] = []
         self.pool: list[Message] = []
         zero = (False,) * self.m
@@ -180,6 +190,10 @@ class Driver:
             self.beliefs.append((zero, zero))
             if i == 0:
                 self._class_state = class_state(type(robot))
+        time = _DriverTime(self)
+        #: one host per robot: timers, action checks; broadcasts go to the pool
+        self.hosts = [ProtocolHost(robot, scheduler=time, broadcast=self.pool.append, check_message=check_message)
+                      for robot in self.robots]
         for i in range(self.n):
             self._handle(i, Started())
 
@@ -211,11 +225,12 @@ class Driver:
     def _tick(self, dt: float) -> None:
         target = self.t + max(0.0, dt)
         for _ in range(MAX_FIRINGS_PER_TICK):
-            due = [(when, i, name) for i, ts in enumerate(self.timers) for name, when in ts.items() if when <= target]
+            due = [(when, i, name) for i, h in enumerate(self.hosts) for name, when in h.due_timers().items()
+                   if when <= target]
             if not due or self.failure is not None:
                 break
             when, i, name = min(due)
-            del self.timers[i][name]
+            self.hosts[i].cancel(name)  # it fires now
             self.t = max(self.t, when)
             self._handle(i, TimerFired(name))
         else:
@@ -254,26 +269,28 @@ class Driver:
         if self.failure is not None:
             return
         robot = self.robots[i]
+        host = self.hosts[i]
         self.logs[i].append((self.t, event))
+        refused = None
         try:
             before = robot.view()
-            actions = robot.handle(self.t, event)
+            try:
+                if isinstance(event, Started):  # a (re)start keeps the state: the driver's robots never crash
+                    actions = host.restart(keep_state=True) if host.booted else host.boot()
+                else:
+                    actions = host.handle(event)
+            except ProtocolError as err:
+                refused, actions = err, err.actions
             after = robot.view()
         except Exception as exc:  # noqa: BLE001
             self._fail("well-formed", f"handling {type(event).__name__} raised {exc!r}", i)
             return
         self.outputs[i].append(canonical((actions, after)))
-        if isinstance(event, Started):
-            self.timers[i].clear()
-        if not isinstance(actions, list):
-            self._fail("well-formed", f"handle() returned {type(actions).__name__}, not a list", i)
+        if refused is not None:
+            self._fail(refused.check, refused.reason, i)
             return
         b, s = self.beliefs[i]
         for action in actions:
-            problem = self._action(i, action)
-            if problem:
-                self._fail(*problem, i)
-                return
             if isinstance(action, InternalBeliefChanged):
                 b = tuple(bool(x) for x in action.b)
             elif isinstance(action, SyncBeliefChanged):
@@ -291,30 +308,6 @@ class Driver:
             if reason:
                 self._fail("invariants", f"{getattr(inv, '__name__', inv)}: {reason}", i)
                 return
-
-    def _action(self, i: int, action: Any) -> tuple[str, str] | None:
-        if isinstance(action, SetTimer):
-            if not isinstance(action.name, str) or not action.name:
-                return "well-formed", f"SetTimer with name {action.name!r}"
-            if not (isinstance(action.delay_s, (int, float)) and math.isfinite(action.delay_s) and action.delay_s >= 0):
-                return "well-formed", f"SetTimer {action.name!r} with delay {action.delay_s!r}"
-            self.timers[i][action.name] = self.t + float(action.delay_s)
-        elif isinstance(action, CancelTimer):
-            if not isinstance(action.name, str):
-                return "well-formed", f"CancelTimer with name {action.name!r}"
-            self.timers[i].pop(action.name, None)
-        elif isinstance(action, Broadcast):
-            problem = check_message(action.message, self.robots[i].robot_id)
-            if problem:
-                return problem
-            self.pool.append(action.message)
-        elif isinstance(action, (InternalBeliefChanged, SyncBeliefChanged)):
-            value = action.b if isinstance(action, InternalBeliefChanged) else action.s
-            if not _is_belief(value, self.m):
-                return "well-formed", f"{type(action).__name__} with {value!r}: not a one-hot-or-zero tuple of {self.m} bools"
-        else:
-            return "well-formed", f"unknown action {action!r}"
-        return None
 
     # ----------------------------------------------------------------- replay checks
 
