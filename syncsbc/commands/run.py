@@ -55,9 +55,11 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Simulate a scenario and write scenario.yaml, summary.json, metrics.csv, robots.csv, tof.npz."""
         from ..scenario import load_scenario
+        from ..scenario.budget import check_budget
         from ..sim.kernel import simulate
 
         scenario = load_scenario(file, overrides=set_, seed=seed)
+        check_budget(scenario, str(file) if file is not None else "<defaults>")  # events and memory, before anything
         out_dir = out if out is not None else default_run_dir(scenario.name, scenario.seed)
         console = Console(stderr=True)
         if quiet or as_json:

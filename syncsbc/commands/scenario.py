@@ -16,14 +16,20 @@ def register(app: typer.Typer) -> None:
     def validate(
         files: list[Path] = typer.Argument(..., help="Scenario files to check."),
         set_: list[str] = typer.Option([], "--set", help="Override key.path=value (repeatable)."),
+        max_memory: str = typer.Option(
+            None, "--max-memory", help="Refuse a run estimated to need more memory (e.g. 8GiB; default: 80% of this machine's)."
+        ),
     ) -> None:
-        """Validate scenario files; exit 2 on the first invalid one."""
+        """Validate scenario files and estimate each run's events and peak memory; exit 2 on the first invalid one."""
         from ..scenario import load_scenario
+        from ..scenario.budget import check_budget, describe, parse_size
 
+        budget = None if max_memory is None else parse_size(max_memory)
         console = Console()
         for f in files:
             sc = load_scenario(f, overrides=set_)
-            console.print(f"[green]ok[/] {f}  ({sc.robots.count} robots, {sc.duration_s:g} s)", highlight=False)
+            est = check_budget(sc, str(f), budget)
+            console.print(f"[green]ok[/] {f}  ({sc.robots.count} robots, {sc.duration_s:g} s, {describe(est)})", highlight=False, soft_wrap=True)
 
     @sub.command("schema")
     def schema() -> None:
