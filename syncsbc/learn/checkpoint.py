@@ -15,6 +15,7 @@ or other-version file is a one-line :class:`~syncsbc.errors.UserError`; nothing 
 from __future__ import annotations
 
 import json
+import math
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -137,10 +138,98 @@ def read_header(path: str | Path) -> dict[str, Any]:
     return _load(Path(path))[0]
 
 
+#: Limits on what a checkpoint may ask for, checked before any model is built.
+MAX_CHECKPOINT_BYTES = 1 << 30  #: largest checkpoint file
+MAX_HEADER_CHARS = 1 << 20  #: longest header JSON
+MAX_HEADER_DEPTH = 16  #: deepest nesting of the header JSON
+MAX_PARAMETERS = 50_000_000  #: most model parameters (the bundled TCN has about 0.3 million)
+MAX_CONFIG_INT = 65_536  #: largest integer in the model config (width, kernel, layers, ...)
+MAX_WINDOW = 100_000  #: longest window or stride, samples
+
+
+def _json_depth(text: str) -> int:
+    """Deepest bracket nesting of a JSON text (strings skipped), without parsing it."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
+
+
+def _check_fields(header: dict[str, Any], src: str) -> None:
+    """Types and ranges of the header's sizes, one line naming the field."""
+
+    def bad(field: str, why: str) -> UserError:
+        return UserError(why, source=src, field=f"header.{field}")
+
+    for key in ("window", "stride"):
+        v = header[key]
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_WINDOW:
+            raise bad(key, f"must be an integer from 1 to {MAX_WINDOW} samples, got {v!r:.40}")
+    rate = header["sample_rate_hz"]
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not 0 < rate <= 1000 or not math.isfinite(rate):
+        raise bad("sample_rate_hz", f"must be a rate in (0, 1000] Hz, got {rate!r:.40}")
+    norm = header["normalisation"]
+    if not isinstance(norm, dict):
+        raise bad("normalisation", "must be a mapping with mean_m and std_m")
+    for key in ("mean_m", "std_m"):
+        v = norm.get(key)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or (key == "std_m" and v <= 0):
+            raise bad(f"normalisation.{key}", f"must be a finite number{' above 0' if key == 'std_m' else ''}, got {v!r:.40}")
+    for key, v in header["model"].items():
+        if isinstance(v, bool) or v is None or isinstance(v, str):
+            continue
+        if not isinstance(v, (int, float)) or not math.isfinite(v) or not 0 <= v <= MAX_CONFIG_INT:
+            raise bad(f"model.{key}", f"must be a number from 0 to {MAX_CONFIG_INT}, got {v!r:.40}")
+
+
+def _check_shapes(header: dict[str, Any], state: dict[str, torch.Tensor], src: str) -> None:
+    """Build the model on the meta device (no memory) and compare its tensors with the file's."""
+    try:
+        with torch.device("meta"):
+            meta = build_model(**header["model"])
+    except (TypeError, ValueError, KeyError, RuntimeError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UserError(f"checkpoint model config cannot be built ({first})", source=src, field="header.model") from None
+    expected = {k: tuple(v.shape) for k, v in meta.state_dict().items()}
+    total = sum(math.prod(shape) for shape in expected.values())
+    if total > MAX_PARAMETERS:
+        raise UserError(f"the model config asks for {total} parameters (at most {MAX_PARAMETERS})", source=src, field="header.model")
+    for name in sorted(set(expected) | set(state)):
+        if name not in state:
+            raise UserError(f"weights do not match the model config: tensor {name!r} is missing", source=src, field="state")
+        if name not in expected:
+            raise UserError(f"weights do not match the model config: tensor {name!r} is not part of it", source=src, field="state")
+        if tuple(state[name].shape) != expected[name]:
+            raise UserError(f"weights do not match the model config: tensor {name!r} has shape {tuple(state[name].shape)}, "
+                            f"the config needs {expected[name]}",
+                            source=src, field="state")
+        if not state[name].dtype.is_floating_point and state[name].dtype != torch.int64:
+            raise UserError(f"tensor {name!r} has dtype {state[name].dtype}", source=src, field="state")
+
+
 def load_checkpoint(path: str | Path) -> Checkpoint:
-    """Load and validate a checkpoint; the model comes back in eval mode on the CPU."""
+    """Load and validate a checkpoint; the model comes back in eval mode on the CPU.
+
+    Sizes and shapes the header asks for are checked against :data:`MAX_PARAMETERS` and the file's
+    tensors before the model is built, so an edited header cannot allocate more than the file holds.
+    """
     header, state = _load(Path(path))
     src = str(path)
+    _check_shapes(header, state, src)
     try:
         model = build_model(**header["model"])
     except (TypeError, ValueError, KeyError) as exc:
@@ -157,6 +246,8 @@ def _load(path: Path) -> tuple[dict[str, Any], dict[str, torch.Tensor]]:
     src = str(path)
     if not path.is_file():
         raise UserError("checkpoint file not found", source=src)
+    if path.stat().st_size > MAX_CHECKPOINT_BYTES:
+        raise UserError(f"checkpoint is larger than {MAX_CHECKPOINT_BYTES >> 20} MiB", source=src)
     with path.open("rb") as fh:
         magic = fh.read(4)
     try:
@@ -165,9 +256,13 @@ def _load(path: Path) -> tuple[dict[str, Any], dict[str, torch.Tensor]]:
         raise UserError("not a syncsbc classifier checkpoint (no syncsbc header)", source=src) from None
     except Exception as exc:  # any parse failure of untrusted bytes: truncated, corrupt, not a checkpoint
         raise UserError(f"checkpoint is truncated or corrupt ({type(exc).__name__})", source=src) from None
+    if not isinstance(text, str) or len(text) > MAX_HEADER_CHARS:
+        raise UserError(f"checkpoint header is not a JSON text of at most {MAX_HEADER_CHARS} characters", source=src)
+    if _json_depth(text) > MAX_HEADER_DEPTH:
+        raise UserError(f"checkpoint header nests deeper than {MAX_HEADER_DEPTH} levels", source=src)
     try:
         header = json.loads(text)
-    except (json.JSONDecodeError, TypeError):
+    except (json.JSONDecodeError, TypeError, RecursionError, ValueError):
         raise UserError("checkpoint header is not valid JSON", source=src) from None
     if not isinstance(header, dict) or header.get("format") != FORMAT:
         raise UserError("not a syncsbc classifier checkpoint", source=src)
@@ -182,8 +277,9 @@ def _load(path: Path) -> tuple[dict[str, Any], dict[str, torch.Tensor]]:
         raise UserError(f"checkpoint header lacks {', '.join(missing)}", source=src)
     if not isinstance(header["model"], dict) or header["model"].get("arch") not in ARCHITECTURES:
         raise UserError(f"checkpoint names an unknown architecture {header['model']!r}", source=src)
-    if tuple(header["classes"]) != CLASSES:
+    if not isinstance(header["classes"], list) or tuple(header["classes"]) != CLASSES:
         raise UserError(f"checkpoint classes {header['classes']} differ from {list(CLASSES)}", source=src)
     if not all(isinstance(v, torch.Tensor) for v in state.values()):
         raise UserError("checkpoint state holds something other than tensors", source=src)
+    _check_fields(header, src)
     return header, state
