@@ -21,9 +21,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from ..errors import UserError
+from ..scenario import yamlio
 from ..measure.metrics import METRIC_NAMES
 
 BEHAVIORS = ("aggregation", "cyclic_pursuit", "dispersal")
@@ -94,6 +94,9 @@ def _column(cells: tuple[str, ...], name: str, path: Path, numeric: bool) -> np.
                 return np.array([p if p else [math.nan] * k for p in parts], dtype=float)
         except ValueError:
             pass
+        else:
+            i = next(i for i, p in enumerate(parts) if len(p) not in (0, k))
+            raise UserError(f"line {i + 2}, column {name}: {len(parts[i])} numbers, other rows have {k}", source=str(path))
     if numeric:
         for i, c in enumerate(cells):
             try:
@@ -101,6 +104,44 @@ def _column(cells: tuple[str, ...], name: str, path: Path, numeric: bool) -> np.
             except ValueError:
                 raise UserError(f"line {i + 2}, column {name}: expected a number, got {c!r}", source=str(path)) from None
     return np.array(cells, dtype=str)
+
+
+#: Largest file a run-directory reader loads whole, bytes (summary.json, scenario.yaml).
+MAX_SMALL_FILE_BYTES = 16 * 1024 * 1024
+#: Coordinates of robots.csv must lie within this many metres of the origin.
+MAX_COORDINATE_M = 1e6
+
+
+def read_json_object(path: Path) -> dict[str, Any]:
+    """A JSON object from ``path``; too large, not UTF-8, not JSON or not an object is one line naming the file."""
+    try:
+        if path.stat().st_size > MAX_SMALL_FILE_BYTES:
+            raise UserError(f"larger than {MAX_SMALL_FILE_BYTES >> 20} MiB", source=str(path))
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise UserError(f"cannot read: {exc.strerror or exc}", source=str(path)) from None
+    try:
+        data = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise UserError(f"line {line}: not UTF-8 text", source=str(path)) from None
+    except json.JSONDecodeError as exc:
+        raise UserError(f"invalid JSON at line {exc.lineno}: {exc.msg}", source=str(path)) from None
+    except RecursionError:
+        raise UserError("JSON nested too deeply", source=str(path)) from None
+    if not isinstance(data, dict):
+        raise UserError(f"expected a JSON object, got {type(data).__name__}", source=str(path))
+    return data
+
+
+def _check_coordinates(table: dict[str, np.ndarray], path: Path) -> None:
+    for name in ("x_m", "y_m"):
+        col = table[name]
+        bad = ~(np.abs(col) <= MAX_COORDINATE_M) & ~np.isnan(col)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise UserError(f"line {i + 2}, column {name}: {col[i]!r} is not a position within {MAX_COORDINATE_M:g} m",
+                            source=str(path))
 
 
 def _check_times(table: dict[str, np.ndarray], path: Path) -> None:
@@ -208,12 +249,7 @@ class RunDir:
         summary_path = self.path / "summary.json"
         if not summary_path.is_file():
             raise UserError("not a run directory: summary.json is missing", source=str(self.path))
-        try:
-            self.summary: dict[str, Any] = json.loads(summary_path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as exc:
-            raise UserError(f"invalid JSON at line {exc.lineno}: {exc.msg}", source=str(summary_path)) from None
-        if not isinstance(self.summary, dict):
-            raise UserError("expected a JSON object", source=str(summary_path))
+        self.summary: dict[str, Any] = read_json_object(summary_path)
 
     @property
     def name(self) -> str:
@@ -230,10 +266,7 @@ class RunDir:
         p = self.path / "scenario.yaml"
         if not p.is_file():
             return {}
-        try:
-            data = yaml.safe_load(p.read_text(encoding="utf-8"))
-        except yaml.YAMLError as exc:
-            raise UserError(f"invalid YAML: {str(exc).splitlines()[0]}", source=str(p)) from None
+        data = yamlio.read_file(p)
         return data if isinstance(data, dict) else {}
 
     def _scenario_value(self, *keys: str) -> Any:
@@ -252,12 +285,27 @@ class RunDir:
             w, h = self._scenario_value("arena", "width_m"), self._scenario_value("arena", "height_m")
         if w is None or h is None:
             return DEFAULT_ARENA_M
-        return float(w), float(h)
+        return self._length(w, "arena_w_m"), self._length(h, "arena_h_m")
+
+    def _length(self, value: Any, field: str) -> float:
+        """A positive finite size, metres (a size outside (0, 1e6] is a UserError naming the field)."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= 1e6:
+            raise UserError(f"expected a size in metres, got {value!r:.40}", source=str(self.path / "summary.json"), field=field)
+        return float(value)
+
+    def _seconds(self, value: Any, field: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+            raise UserError(f"expected seconds, got {value!r:.40}", source=str(self.path / "summary.json"), field=field)
+        return float(value)
 
     @property
     def robot_radius_m(self) -> float:
         r = self._scenario_value("robots", "radius_m")
-        return DEFAULT_RADIUS_M if r is None else float(r)
+        if r is None:
+            return DEFAULT_RADIUS_M
+        if isinstance(r, bool) or not isinstance(r, (int, float)) or not 0 < r <= 1e3:
+            raise UserError(f"expected a radius in metres, got {r!r:.40}", source=str(self.path / "scenario.yaml"), field="robots.radius_m")
+        return float(r)
 
     @property
     def duration_s(self) -> float:
@@ -265,13 +313,19 @@ class RunDir:
         if d is None:
             t = self.metrics["time_s"]
             return float(t[-1]) if len(t) else 0.0
-        return float(d)
+        return self._seconds(d, "duration_s")
 
     @property
     def segments(self) -> list[dict[str, Any]]:
         """Behavior segments ({behavior, controller, start_s, end_s, t_gt_s}); one covering the run when absent."""
         segs = self.summary.get("segments")
         if isinstance(segs, list) and segs:
+            for i, s in enumerate(segs):
+                if not isinstance(s, dict):
+                    raise UserError(f"expected an object, got {type(s).__name__}", source=str(self.path / "summary.json"), field=f"segments.{i}")
+                for key in ("start_s", "end_s", "t_gt_s"):
+                    if s.get(key) is not None:
+                        self._seconds(s[key], f"segments.{i}.{key}")
             return [dict(s) for s in segs]
         return [
             {
@@ -307,6 +361,7 @@ class RunDir:
         p = self.path / "robots.csv"
         table = read_csv(p, required=ROBOTS_COLUMNS)
         _check_times(table, p)
+        _check_coordinates(table, p)
         try:
             return pivot(table)
         except UserError as exc:
