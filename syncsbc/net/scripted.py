@@ -1,8 +1,12 @@
 """Drive a ``Medium`` without the kernel: scripted or periodic broadcasts over given positions.
 
-For tests, benchmarks and trying network settings. It does for the medium exactly what the kernel
-does: builds it from the sections, applies the fault timeline's crash events with ``set_crashed``
-at their times, and records what ``deliver`` receives.
+For tests, benchmarks and trying network settings. :func:`standalone_medium` builds a medium from the
+sections on its own SimPy environment (the one builder for a medium outside a simulation: the
+harness's ``MediumNetwork`` uses it too); :func:`run_scripted` applies the fault timeline's crash
+events with ``set_crashed`` at their times, sends beacons and records what ``deliver`` receives.
+The beacons are the script's, not a protocol's (a beacon's ``seq`` is its journal message id), so no
+protocol host is involved; to run protocols over the medium use ``syncsbc.testing.Harness`` with a
+``MediumNetwork``.
 
 >>> from syncsbc.scenario.network import NetworkConfig
 >>> run = run_scripted(NetworkConfig(), positions=[[0, 0], [0.5, 0], [3, 0]], sends=[(0.0, 0)], duration_s=1)
@@ -64,6 +68,42 @@ def _position_fn(positions: Positions) -> Callable[[float], np.ndarray]:
     return lambda t: fixed
 
 
+@dataclass
+class StandaloneMedium:
+    """A medium on its own SimPy environment. ``positions_at(t)``: the (N, 2) positions at t, metres."""
+
+    env: simpy.Environment
+    medium: Medium
+    journal: MessageJournal
+    timeline: FaultTimeline
+    streams: RandomStreams
+    positions_at: Callable[[float], np.ndarray]
+
+
+def standalone_medium(
+    network: NetworkConfig,
+    positions: Positions,
+    deliver: Callable[[int, Message], None],
+    faults: FaultsConfig | None = None,
+    seed: int = 0,
+    obstacles: Sequence[Segment] | None = None,
+    body_radius_m: float = 0.058,
+) -> StandaloneMedium:
+    """Build a medium from ``network`` and ``faults`` over ``positions`` (an (N, 2) array in metres, or a
+    function of time giving one), with streams seeded by ``seed``; it calls ``deliver(receiver, message)``."""
+    env = simpy.Environment()
+    at = _position_fn(positions)
+    n = len(at(0.0))
+    streams = RandomStreams(seed)
+    timeline = FaultTimeline(faults or FaultsConfig(), n, streams)
+    journal = MessageJournal()
+    medium = Medium(
+        env, network, timeline, streams, n, lambda: at(env.now), deliver, journal,
+        obstacles=obstacles, body_radius_m=body_radius_m,
+    )
+    return StandaloneMedium(env, medium, journal, timeline, streams, at)
+
+
 def run_scripted(
     network: NetworkConfig,
     positions: Positions,
@@ -82,22 +122,15 @@ def run_scripted(
     sender) pairs. ``periodic_hz``: also make every robot broadcast at this rate, starting at a seeded
     random phase (stream ``scripted.phase``), each from its own small SimPy process.
     """
-    env = simpy.Environment()
-    at = _position_fn(positions)
-    n = len(at(0.0))
-    streams = RandomStreams(seed)
-    timeline = FaultTimeline(faults or FaultsConfig(), n, streams)
-    journal = MessageJournal()
     deliveries: list[tuple[float, int, Message]] = []
 
     def deliver(receiver: int, message: Message) -> None:
         deliveries.append((env.now, receiver, message))
 
-    medium = Medium(
-        env, network, timeline, streams, n, lambda: at(env.now), deliver, journal,
-        obstacles=obstacles, body_radius_m=body_radius_m,
-    )
-    run = ScriptedRun(env, medium, journal, timeline, at, deliveries)
+    built = standalone_medium(network, positions, deliver, faults, seed, obstacles, body_radius_m)
+    env, medium, timeline, streams, at = built.env, built.medium, built.timeline, built.streams, built.positions_at
+    n = len(at(0.0))
+    run = ScriptedRun(env, medium, built.journal, timeline, at, deliveries)
     seq = [0]
 
     def send(sender: int) -> None:

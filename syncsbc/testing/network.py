@@ -19,11 +19,10 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..core.rng import RandomStreams
 from ..host import HeapScheduler, SimPyScheduler
-from ..net.faults import CrashEvent, FaultTimeline
-from ..net.journal import DELIVER, SEND, MessageJournal
-from ..net.medium import Medium
+from ..net.faults import CrashEvent
+from ..net.journal import DELIVER, SEND
+from ..net.scripted import standalone_medium
 from ..protocols.base import Message
 
 Deliver = Callable[[int, Message], None]
@@ -81,27 +80,12 @@ class MediumNetwork:
 
     def __init__(self, network, positions, *, faults=None, seed: int = 0, obstacles=None,
                  body_radius_m: float = 0.058):
-        import simpy
-
-        from ..scenario.faults import FaultsConfig
-
-        self.env = simpy.Environment()
+        built = standalone_medium(network, positions, self._arrive, faults, seed, obstacles, body_radius_m)
+        self.env, self.medium, self.journal, self.timeline = built.env, built.medium, built.journal, built.timeline
+        self.n = self.medium.n_robots
         self.scheduler = SimPyScheduler(self.env)
-        if callable(positions):
-            at = positions
-            self.n = len(np.asarray(at(0.0)).reshape(-1, 2))
-            self._positions = lambda: np.asarray(at(self.env.now), dtype=float).reshape(-1, 2)
-        else:
-            fixed = np.asarray(positions, dtype=float).reshape(-1, 2)
-            self.n = len(fixed)
-            self._positions = lambda: fixed
-        streams = RandomStreams(seed)
-        self.timeline = FaultTimeline(faults or FaultsConfig(), self.n, streams)
         self.crash_events: Sequence[CrashEvent] = self.timeline.crash_events
-        self.journal = MessageJournal()
         self._deliver: Deliver | None = None
-        self.medium = Medium(self.env, network, self.timeline, streams, self.n, self._positions,
-                             self._arrive, self.journal, obstacles=obstacles, body_radius_m=body_radius_m)
 
     def connect(self, deliver: Deliver) -> None:
         self._deliver = deliver
