@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from syncsbc.learn.checkpoint import Checkpoint, make_header
-from syncsbc.learn.dataset import CLASSES
+from syncsbc.core.classes import CLASSES
 from syncsbc.learn.inference import Classifier, WindowClassifier
 from syncsbc.learn.models import build_model
 from syncsbc.learn.synthetic import synthetic_stream

@@ -33,7 +33,7 @@ import numpy as np
 
 from syncsbc.core.rng import RandomStreams
 from syncsbc.scenario.world import ArenaConfig, PhysicsConfig, RandomPlacement, RobotsConfig, SensorConfig
-from syncsbc.sim.controllers import KNOWN_CONTROLLERS
+from syncsbc.sim.controllers import known_controller
 from syncsbc.sim.placement import initial_poses
 from syncsbc.sim import sensors as sensors_mod
 from syncsbc.sim.sensors import TofSensor
@@ -69,7 +69,7 @@ class Driver:
         self.next_s = rng.uniform(0, self.period, world.n)
         self.t_s = 0.0
         self.tof = np.full(world.n, sensor.range_m)
-        self.ctrl = KNOWN_CONTROLLERS["D1"]
+        self.ctrl = known_controller("D1")
         self.centre = np.array([world.width_m / 2, world.height_m / 2])
         self.reads = 0
 

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import syncsbc
-from syncsbc.sim.controllers import KNOWN_CONTROLLERS
+from syncsbc.core.controllers import KNOWN_CONTROLLERS
 
 SEEDS = (0, 1, 2)
 

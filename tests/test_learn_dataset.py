@@ -6,9 +6,10 @@ import zipfile
 import numpy as np
 import pytest
 
+from syncsbc.core.classes import CLASSES
 from syncsbc.errors import UserError
 from syncsbc.learn.dataset import (
-    CLASSES, SPLITS, from_streams, load_dataset, make_windows, save_dataset, split_bounds, window_starts,
+    SPLITS, from_streams, load_dataset, make_windows, save_dataset, split_bounds, window_starts,
 )
 
 

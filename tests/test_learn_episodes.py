@@ -7,7 +7,7 @@ import pytest
 
 from syncsbc.errors import UserError
 from syncsbc.learn.episodes import DatagenConfig, generate, variant
-from syncsbc.sim.controllers import KNOWN_CONTROLLERS
+from syncsbc.core.controllers import KNOWN_CONTROLLERS
 
 
 def test_variants_are_seeded_and_keep_signs():

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import astuple
+
 import numpy as np
 
+from syncsbc.core.controllers import KNOWN_CONTROLLERS
 from syncsbc.scenario import scenario_from_dict
-from syncsbc.sim.controllers import KNOWN_CONTROLLERS, known_controller
+from syncsbc.sim.controllers import known_controller
 from syncsbc.sim.schedule import BehaviorSchedule
 
 
@@ -18,7 +21,8 @@ def test_known_table_labels():
     assert [k for k, b in labels.items() if b == "cyclic_pursuit"] == ["C1", "C2", "C3"]
     assert [k for k, b in labels.items() if b == "dispersal"] == ["D1", "D2", "D3"]
     assert [k for k, b in labels.items() if b == "aggregation"] == ["A1", "A2", "A3"]
-    assert known_controller("a1") is KNOWN_CONTROLLERS["A1"]
+    assert known_controller(" a1") is known_controller("A1")
+    assert all(astuple(known_controller(k)) == astuple(p) for k, p in KNOWN_CONTROLLERS.items())
 
 
 def test_binary_command_picks_by_detection():

@@ -164,7 +164,8 @@ def register(app: typer.Typer) -> None:
         """Accuracy, macro F1, Brier, ECE (15 bins) and the confusion matrix on one split."""
         from rich.table import Table
 
-        from ..learn.dataset import CLASSES, SPLITS, load_dataset
+        from ..core.classes import CLASSES
+        from ..learn.dataset import SPLITS, load_dataset
         from ..learn.evaluate import ECE_BINS, evaluate
         from ..learn.inference import load_classifier
 

@@ -24,8 +24,8 @@ from typing import Any
 import torch
 from torch import nn
 
+from ..core.classes import CLASSES
 from ..errors import UserError
-from .dataset import CLASSES
 from .models import ARCHITECTURES, build_model
 
 FORMAT = "syncsbc-classifier"

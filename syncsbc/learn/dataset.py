@@ -17,11 +17,9 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from ..core.classes import CLASSES
 from ..errors import UserError
-from ..scenario.behavior import BEHAVIORS
 
-#: Class order used everywhere: index k of a probability vector is CLASSES[k].
-CLASSES: tuple[str, ...] = tuple(BEHAVIORS)
 SPLITS: tuple[str, ...] = ("train", "val", "test")
 SPLIT_FRACTIONS: tuple[float, float, float] = (0.70, 0.15, 0.15)
 FORMAT = "syncsbc-dataset"

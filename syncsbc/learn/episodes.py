@@ -19,9 +19,9 @@ from typing import Any, Callable, Literal
 
 import numpy as np
 
+from ..core.controllers import KNOWN_CONTROLLERS, ControllerParams, known_id
 from ..errors import UserError
 from ..scenario.classifier import DEFAULT_STRIDE, DEFAULT_WINDOW
-from ..sim.controllers import KNOWN_CONTROLLERS, BinaryController
 from .dataset import Dataset, from_streams
 from .provenance import code_version
 
@@ -52,10 +52,10 @@ class DatagenConfig:
     stride: int = DEFAULT_STRIDE
 
     def __post_init__(self) -> None:
-        bad = [c for c in self.controllers if c.strip().upper() not in KNOWN_CONTROLLERS]
+        bad = [c for c in self.controllers if known_id(c) is None]
         if bad or not self.controllers:
             raise UserError(f"unknown controller(s) {bad}; known: {', '.join(KNOWN_CONTROLLERS)}", source="--controllers")
-        self.controllers = [c.strip().upper() for c in self.controllers]
+        self.controllers = [known_id(c) for c in self.controllers]
         if not self.seeds or not self.robots:
             raise UserError("give at least one seed and one swarm size", source="datagen")
         if self.unconverged not in ("skip", "keep"):
@@ -68,7 +68,7 @@ class DatagenConfig:
         return len(self.controllers) * (1 + self.variants) * len(self.seeds) * len(self.robots)
 
 
-def variant(parent: BinaryController, index: int, scale: float, seed: int) -> BinaryController:
+def variant(parent: ControllerParams, index: int, scale: float, seed: int) -> ControllerParams:
     """Variant ``index`` (1-based) of ``parent``: each parameter scaled by ``1 + scale * N(0, 1)``, signs kept."""
     key = list(KNOWN_CONTROLLERS).index(parent.name) if parent.name in KNOWN_CONTROLLERS else 0
     rng = np.random.default_rng([seed, key, index])
@@ -76,15 +76,15 @@ def variant(parent: BinaryController, index: int, scale: float, seed: int) -> Bi
     q = p * np.clip(1.0 + scale * rng.standard_normal(4), 0.05, None)
     limits = np.array([MAX_SPEED_MPS, MAX_OMEGA_RADPS, MAX_SPEED_MPS, MAX_OMEGA_RADPS])
     q = np.clip(q, -limits, limits)
-    return BinaryController(f"{parent.name}v{index}", *(float(v) for v in q), parent.behavior)
+    return ControllerParams(f"{parent.name}v{index}", *(float(v) for v in q), parent.behavior)
 
 
-def _spec(c: BinaryController) -> str:
+def _spec(c: ControllerParams) -> str:
     return json.dumps({"v_f_mps": c.v_f_mps, "omega_f_radps": c.omega_f_radps, "v_t_mps": c.v_t_mps,
                        "omega_t_radps": c.omega_t_radps, "behavior": c.behavior, "name": c.name})
 
 
-def episode_scenario(cfg: DatagenConfig, controller: BinaryController, n_robots: int, seed: int):
+def episode_scenario(cfg: DatagenConfig, controller: ControllerParams, n_robots: int, seed: int):
     """The validated scenario of one episode: physics only, one controller, the episode's size and seed."""
     from ..scenario import load_scenario
 

@@ -4,7 +4,7 @@
 - ECE: :data:`ECE_BINS` = 15 equal-width bins of the top-class confidence, bin i covering
   ``(i/15, (i+1)/15]`` (the first also holds 0); ECE = ``sum_b (n_b / n) |accuracy_b - confidence_b|``.
 - Macro F1: unweighted mean of per-class F1 over the classes that occur in the labels or predictions.
-- Confusion matrix: rows are true classes, columns predicted, in :data:`~syncsbc.learn.dataset.CLASSES` order.
+- Confusion matrix: rows are true classes, columns predicted, in :data:`~syncsbc.core.classes.CLASSES` order.
 """
 
 from __future__ import annotations
@@ -14,8 +14,9 @@ from typing import Iterable
 
 import numpy as np
 
+from ..core.classes import CLASSES
 from ..errors import UserError
-from .dataset import CLASSES, Dataset
+from .dataset import Dataset
 
 ECE_BINS = 15
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.classes import CLASSES
 from ..scenario.classifier import DEFAULT_STRIDE, DEFAULT_WINDOW, OracleConfig
-from .dataset import CLASSES
 
 
 class OracleModel:

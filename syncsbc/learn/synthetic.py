@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dataset import CLASSES, Dataset, from_streams
+from ..core.classes import CLASSES
+from .dataset import Dataset, from_streams
 
 
 def synthetic_stream(label: int, n: int, rate_hz: float, rng: np.random.Generator) -> np.ndarray:

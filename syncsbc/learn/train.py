@@ -19,9 +19,10 @@ import numpy as np
 import torch
 from torch import nn
 
+from ..core.classes import CLASSES
 from ..errors import UserError
 from .checkpoint import make_header
-from .dataset import CLASSES, Dataset
+from .dataset import Dataset
 from .evaluate import score
 from .models import build_model, parameter_count
 from .provenance import code_version

@@ -13,10 +13,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 
+from ..core.classes import CLASSES  # noqa: E402
 from ..errors import UserError  # noqa: E402
 from ..measure.bands import Bands, load_bands  # noqa: E402
 from ..measure.metrics import METRIC_NAMES  # noqa: E402
-from .rundir import BEHAVIORS, RunDir  # noqa: E402
+from .rundir import RunDir  # noqa: E402
 
 #: One colour per behavior, shared by plots and animations.
 BEHAVIOR_COLORS = {"aggregation": "#1f77b4", "cyclic_pursuit": "#2ca02c", "dispersal": "#d62728"}
@@ -131,7 +132,7 @@ def belief_classes(beliefs) -> np.ndarray | None:
             continue
         x = beliefs[name]
         if x.dtype.kind in "US":
-            return np.vectorize(lambda s: BEHAVIORS.index(s) if s in BEHAVIORS else -1, otypes=[int])(x)
+            return np.vectorize(lambda s: CLASSES.index(s) if s in CLASSES else -1, otypes=[int])(x)
         if x.ndim == 3:
             valid = np.isfinite(x).all(axis=-1)
             filled = np.where(np.isfinite(x), x, -np.inf)
@@ -182,18 +183,18 @@ def _belief_panels(axes, run: RunDir) -> None:
     classes = belief_classes(beliefs)
     t = beliefs.time_s
     if classes is not None and len(t):
-        cmap = ListedColormap([NO_BELIEF_COLOR, *(BEHAVIOR_COLORS[b] for b in BEHAVIORS)])
+        cmap = ListedColormap([NO_BELIEF_COLOR, *(BEHAVIOR_COLORS[b] for b in CLASSES)])
         t_edges = np.append(t, max(run.duration_s, t[-1]))  # each row holds until the next
         r_edges = np.arange(len(beliefs.robots) + 1) - 0.5
-        ax_b.pcolormesh(t_edges, r_edges, classes.T + 1, cmap=cmap, vmin=-0.5, vmax=len(BEHAVIORS) + 0.5,
+        ax_b.pcolormesh(t_edges, r_edges, classes.T + 1, cmap=cmap, vmin=-0.5, vmax=len(CLASSES) + 0.5,
                         shading="flat")
         ax_b.set_ylim(r_edges[-1], r_edges[0])
-        handles = [plt.Rectangle((0, 0), 1, 1, color=BEHAVIOR_COLORS[b]) for b in BEHAVIORS]
-        ax_b.legend(handles, BEHAVIORS, fontsize=7, loc="upper right", ncol=3)
+        handles = [plt.Rectangle((0, 0), 1, 1, color=BEHAVIOR_COLORS[b]) for b in CLASSES]
+        ax_b.legend(handles, CLASSES, fontsize=7, loc="upper right", ncol=3)
     ax_b.set_ylabel("belief per robot", fontsize=8)
     behavior = run.segments[0].get("behavior")
-    if "P" in beliefs and beliefs["P"].ndim == 3 and behavior in BEHAVIORS and len(t):
-        k = BEHAVIORS.index(behavior) if beliefs["P"].shape[-1] == len(BEHAVIORS) else None
+    if "P" in beliefs and beliefs["P"].ndim == 3 and behavior in CLASSES and len(t):
+        k = CLASSES.index(behavior) if beliefs["P"].shape[-1] == len(CLASSES) else None
         if k is not None:
             for j in range(beliefs["P"].shape[1]):
                 ax_p.plot(t, beliefs["P"][:, j, k], lw=0.8, alpha=0.7)

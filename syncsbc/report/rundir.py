@@ -5,7 +5,7 @@
 optional and read as None when absent. Per-robot files are pivoted to (T, N) arrays, NaN where a
 robot has no row at a time. In ``beliefs.csv`` a vector field (P, I, b, ...) may be one column of
 ';'-separated numbers, or columns ``P_0 .. P_{K-1}``, or ``P_<behavior>`` for each behavior name; either
-way it becomes a (T, N, K) array, behavior-named columns in the order of ``BEHAVIORS``.
+way it becomes a (T, N, K) array, behavior-named columns in the order of ``CLASSES``.
 """
 
 from __future__ import annotations
@@ -22,11 +22,11 @@ from typing import Any
 
 import numpy as np
 
+from ..core.classes import CLASSES
 from ..errors import UserError
 from ..scenario import yamlio
 from ..measure.metrics import METRIC_NAMES
 
-BEHAVIORS = ("aggregation", "cyclic_pursuit", "dispersal")
 METRICS_COLUMNS = ("time_s", *METRIC_NAMES)
 ROBOTS_COLUMNS = ("time_s", "robot", "x_m", "y_m", "theta_rad", "v_mps", "omega_radps", "tof_m", "detected")
 MESSAGES_COLUMNS = ("time_s", "event")
@@ -202,9 +202,9 @@ def _group_vectors(table: dict[str, np.ndarray], keep: set[str]) -> dict[str, np
         if name in keep or not m:
             continue
         if m["beh"] is not None:
-            if m["beh"] not in BEHAVIORS:
+            if m["beh"] not in CLASSES:
                 continue
-            order = BEHAVIORS.index(m["beh"])
+            order = CLASSES.index(m["beh"])
         else:
             order = int(m["idx"] if m["idx"] is not None else m["idx2"])
         groups.setdefault(m["base"], []).append((order, name))

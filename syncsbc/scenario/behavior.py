@@ -6,11 +6,9 @@ from typing import Annotated, Literal, Union
 
 from pydantic import AfterValidator, Field, model_validator
 
-from ..sim.controllers import KNOWN_CONTROLLERS
+from ..core.classes import Behavior
+from ..core.controllers import KNOWN_CONTROLLERS, known_id
 from .base import Section
-
-BEHAVIORS = ("aggregation", "cyclic_pursuit", "dispersal")
-Behavior = Literal["aggregation", "cyclic_pursuit", "dispersal"]
 
 
 class ControllerSpec(Section):
@@ -25,8 +23,8 @@ class ControllerSpec(Section):
 
 
 def _known_id(name: str) -> str:
-    key = name.strip().upper()
-    if key not in KNOWN_CONTROLLERS:
+    key = known_id(name)
+    if key is None:
         raise ValueError(f"unknown controller id {name!r}; expected one of {', '.join(KNOWN_CONTROLLERS)}")
     return key
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pydantic import Field, field_validator
 
 from .base import Section
-from .behavior import BEHAVIORS
+from ..core.classes import CLASSES
 
 #: Defaults used when no checkpoint supplies them (the oracle): the authors' 600 samples slid by 30.
 DEFAULT_WINDOW = 600
@@ -37,7 +37,7 @@ class OracleConfig(Section):
     def _stochastic(cls, m: list[list[float]] | None) -> list[list[float]] | None:
         if m is None:
             return m
-        n = len(BEHAVIORS)
+        n = len(CLASSES)
         if len(m) != n or any(len(row) != n for row in m):
             raise ValueError(f"confusion must be {n} x {n}")
         for i, row in enumerate(m):
