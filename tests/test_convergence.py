@@ -234,10 +234,10 @@ def test_segments():
 
 
 def test_named_shipped_bands_load_and_cover_the_three_behaviors():
-    from syncsbc.measure.bands import named_bands
+    from syncsbc.core.bands import SHIPPED_BANDS
 
-    assert {"robots-5", "robots-16", "robots-100", "robots-1000"} <= set(named_bands())
-    for name in named_bands():
+    assert {"robots-5", "robots-16", "robots-100", "robots-1000"} <= set(SHIPPED_BANDS)
+    for name in SHIPPED_BANDS:
         b = load_bands(f"builtin:{name}")
         # 1000 robots were fitted on dispersal only (docs/metrics.md)
         want = {"dispersal"} if name == "robots-1000" else {"aggregation", "cyclic_pursuit", "dispersal"}

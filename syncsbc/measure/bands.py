@@ -23,11 +23,11 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..core.bands import BANDS_FOLDER, BUILTIN, DEFAULT_BANDS_FILE, shipped_name, unknown_named_bands
 from ..errors import UserError
 from .metrics import METRIC_NAMES
 
 FORMAT = "syncsbc-bands/1"
-BUILTIN = "builtin"
 
 
 @dataclass(frozen=True)
@@ -184,36 +184,20 @@ def _behavior_from_dict(spec: Any) -> BehaviorBands:
 
 def builtin_bands_text() -> str:
     """The shipped default_bands.json, as text."""
-    return resources.files("syncsbc.measure").joinpath("default_bands.json").read_text(encoding="utf-8")
-
-
-def named_bands() -> list[str]:
-    """Names of the other shipped band sets (``builtin:NAME``), e.g. for other swarm sizes."""
-    folder = resources.files("syncsbc.measure").joinpath("bands")
-    return sorted(p.name[: -len(".json")] for p in folder.iterdir() if p.name.endswith(".json"))
-
-
-def unknown_named_bands(spec: str) -> str | None:
-    """Why ``spec`` of the form ``builtin:NAME`` names no shipped set (None when it does, or is not of
-    that form)."""
-    if not str(spec).startswith(BUILTIN + ":"):
-        return None
-    name = str(spec)[len(BUILTIN) + 1:]
-    shipped = named_bands()
-    return None if name in shipped else f"no shipped bands named {name!r} (shipped: {', '.join(shipped)})"
+    return resources.files("syncsbc.measure").joinpath(DEFAULT_BANDS_FILE).read_text(encoding="utf-8")
 
 
 def load_bands(spec: str | Path) -> Bands:
     """Bands from ``"builtin"`` (the shipped defaults), ``"builtin:NAME"`` (a shipped set of
-    :func:`named_bands`) or a JSON file path; UserError if missing or invalid."""
+    :data:`~syncsbc.core.bands.SHIPPED_BANDS`) or a JSON file path; UserError if missing or invalid."""
     if str(spec) == BUILTIN:
         return Bands.from_dict(json.loads(builtin_bands_text()), source="builtin bands")
-    if str(spec).startswith(BUILTIN + ":"):
+    name = shipped_name(str(spec))
+    if name is not None:
         problem = unknown_named_bands(str(spec))
         if problem:
             raise UserError(problem, source="metrics.bands")
-        name = str(spec)[len(BUILTIN) + 1:]
-        text = resources.files("syncsbc.measure").joinpath("bands", f"{name}.json").read_text(encoding="utf-8")
+        text = resources.files("syncsbc.measure").joinpath(BANDS_FOLDER, f"{name}.json").read_text(encoding="utf-8")
         return Bands.from_dict(json.loads(text), source=f"builtin:{name} bands")
     path = Path(spec)
     if not path.is_file():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pydantic import Field, field_validator
 
+from ..core.bands import unknown_named_bands
 from .base import Section
 
 
@@ -22,8 +23,6 @@ class MetricsConfig(Section):
     @classmethod
     def _shipped_name(cls, bands: str) -> str:
         """A ``builtin:NAME`` must name a shipped set (a path is checked when the run loads it)."""
-        from ..measure.bands import unknown_named_bands
-
         problem = unknown_named_bands(bands)
         if problem:
             raise ValueError(problem)
