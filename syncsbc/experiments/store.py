@@ -75,9 +75,33 @@ def iter_records(path: str | Path) -> Iterator[dict[str, Any]]:
             if not line.strip():
                 continue
             try:
-                yield json.loads(line)
-            except json.JSONDecodeError:
+                record = json.loads(line.decode("utf-8"))
+            except UnicodeDecodeError:
+                raise UserError(f"line {number} is not UTF-8 text (edited by hand?)", source=str(path)) from None
+            except (json.JSONDecodeError, RecursionError):
                 raise UserError(f"line {number} is not valid JSON (edited by hand?)", source=str(path)) from None
+            yield check_record(record, number, path)
+
+
+def check_record(record: Any, number: int, path: Path) -> dict[str, Any]:
+    """``record`` if it has the shape of a store record; else a UserError naming the file, line and field."""
+
+    def bad(why: str, field: str | None = None) -> UserError:
+        return UserError(f"line {number}{f', field {field}' if field else ''}: {why}", source=str(path))
+
+    if not isinstance(record, dict):
+        raise bad(f"expected a record (a JSON object), got {type(record).__name__}")
+    if not isinstance(record.get("id"), str) or not record["id"]:
+        raise bad("a record needs a non-empty string id", "id")
+    for key in ("params", "summary"):
+        if key in record and not isinstance(record[key], dict):
+            raise bad(f"expected an object, got {type(record[key]).__name__}", key)
+    if "overrides" in record and not (isinstance(record["overrides"], list) and all(isinstance(o, str) for o in record["overrides"])):
+        raise bad("expected a list of key=value strings", "overrides")
+    seed = record.get("seed")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+        raise bad(f"expected an integer, got {seed!r:.40}", "seed")
+    return record
 
 
 def read_records(path: str | Path) -> list[dict[str, Any]]:
@@ -159,12 +183,17 @@ class ResultsStore:
             raise UserError(f"cannot create the results store: {exc.strerror}", source=str(self.directory)) from None
         self._lock_fd = lock_directory(self.directory)
         path = self.results_path
-        if path.exists():
-            keep = complete_size(path)
-            if keep < path.stat().st_size:
-                os.truncate(path, keep)
-        for record in iter_records(path):
-            self.rows.setdefault(record["id"], self.row(record))
+        try:
+            if path.exists():
+                keep = complete_size(path)
+                if keep < path.stat().st_size:
+                    os.truncate(path, keep)
+            for record in iter_records(path):
+                self.rows.setdefault(record["id"], self.row(record))
+        except BaseException:
+            os.close(self._lock_fd)
+            self._lock_fd = None
+            raise
         self._fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         return self
 
