@@ -9,32 +9,37 @@ from pathlib import Path
 import pytest
 
 from syncsbc.cli import main
-from syncsbc.experiments import paper
+from syncsbc.experiments import claims, measures, registry, runner, stats
+from syncsbc.measure.summary import Summary
+
+
+def _verdict(judge, results):
+    return judge(results).render()
 
 
 def _run(params, summary, scenario=None, d=None):
-    return paper.Run({"params": params, "summary": summary, "seed": 0}, scenario or {}, d)
+    return measures.Run({"params": params, "summary": summary, "seed": 0}, scenario or {}, d)
 
 
 def test_every_experiment_file_expands_full_and_quick():
-    for exp in paper.EXPERIMENTS.values():
-        full, quick = paper.build_sweep(exp), paper.build_sweep(exp, quick=True)
+    for exp in registry.EXPERIMENTS.values():
+        full, quick = registry.build_sweep(exp), registry.build_sweep(exp, quick=True)
         assert 0 < len(quick.specs) <= len(full.specs), exp.name
         if exp.quick.set.get("classifier.model") == "oracle":
             assert all(s.scenario["classifier"]["model"] == "oracle" for s in quick.specs)
 
 
 def test_every_claim_names_known_experiments():
-    for claim in paper.CLAIMS:
-        assert all(n in paper.EXPERIMENTS for n in claim.needs + claim.optional), claim.key
+    for claim in claims.CLAIMS:
+        assert all(n in registry.EXPERIMENTS for n in claim.needs + claim.optional), claim.key
 
 
 def test_mean_se_ignores_nan_and_uses_sample_sd():
-    st = paper.mean_se([1.0, 3.0, float("nan"), None])
+    st = stats.mean_se([1.0, 3.0, float("nan"), None])
     assert st.n == 2 and st.mean == 2.0
     assert math.isclose(st.se, math.sqrt(2.0) / math.sqrt(2.0))
-    assert paper.mean_se([5.0]).se == 0.0
-    assert paper.mean_se([]).n == 0
+    assert stats.mean_se([5.0]).se == 0.0
+    assert stats.mean_se([]).n == 0
 
 
 def test_switch_deltas_per_step_and_censoring():
@@ -45,11 +50,11 @@ def test_switch_deltas_per_step_and_censoring():
                      {"time_s": 52.0, "robot": 2, "step": 1}, {"time_s": 90.0, "robot": 0, "step": 2},
                      {"time_s": 91.0, "robot": 1, "step": 2}],
     }
-    d1, d2 = paper.switch_deltas(summary, 3)
+    d1, d2 = measures.switch_deltas(Summary.from_json(summary), 3)
     assert d1 == pytest.approx(2.0)
     assert d2 == pytest.approx(10.0)  # robot 2 never switched: it enters at the end (100 s)
-    assert paper.switched_fraction(summary, 2) == pytest.approx(2 / 3)
-    assert math.isnan(paper.switch_deltas(dict(summary, switches=[]), 2)[0])
+    assert measures.switched_fraction(Summary.from_json(summary), 2) == pytest.approx(2 / 3)
+    assert math.isnan(measures.switch_deltas(Summary.from_json(dict(summary, switches=[])), 2)[0])
 
 
 def test_anomaly_series_and_final(tmp_path):
@@ -59,17 +64,17 @@ def test_anomaly_series_and_final(tmp_path):
         rows.append(f"{t},0,{min(1.0, t / 50):.3f}")
         rows.append(f"{t},1,0.0")
     (tmp_path / "beliefs.csv").write_text("\n".join(rows) + "\n")
-    centres, series = paper.anomaly_series(tmp_path, bin_s=10.0)
+    centres, series = measures.anomaly_series(tmp_path, bin_s=10.0)
     assert len(centres) == 10 and set(series) == {0, 1}
     assert series[0][0] == pytest.approx(0.09, abs=1e-3) and series[0][-1] == pytest.approx(1.0)
     scenario = {"duration_s": 100, "behavior": {"overrides": [{"robots": [0], "halted": True}]}}
     run = _run({}, {}, scenario, tmp_path)
-    assert paper.anomaly_final(run, True) == pytest.approx(1.0)
-    assert paper.anomaly_final(run, False) == 0.0
-    verdict = paper._anomaly("x")({"x": paper.Result(None, None, tmp_path, [run])})
-    assert verdict.verdict == paper.REPRODUCED
+    assert measures.anomaly_final(run, True) == pytest.approx(1.0)
+    assert measures.anomaly_final(run, False) == 0.0
+    verdict = _verdict(claims.judge_anomaly("x"), {"x": runner.Result(None, None, tmp_path, [run])})
+    assert verdict.verdict == claims.REPRODUCED
     flat = _run({}, {}, {"duration_s": 100, "behavior": {"overrides": [{"robots": [1], "halted": True}]}}, tmp_path)
-    assert paper._anomaly("x")({"x": paper.Result(None, None, tmp_path, [flat])}).verdict == paper.NOT
+    assert _verdict(claims.judge_anomaly("x"), {"x": runner.Result(None, None, tmp_path, [flat])}).verdict == claims.NOT
 
 
 def _stage2(deltas: dict[tuple[str, str], float], msgs: dict[str, int]):
@@ -78,7 +83,7 @@ def _stage2(deltas: dict[tuple[str, str], float], msgs: dict[str, int]):
         runs.append(_run({"protocol.stack": stack, "behavior.schedule.0.controller": ctrl},
                          {"sync": {"delta_s": d, "messages_until_convergence": {"state": msgs[stack]}, "n_robots": 8,
                                    "concluded": 8}, "messages": {"sent": msgs[stack]}}))
-    return {"stage2": paper.Result(paper.EXPERIMENTS["stage2"], None, Path("."), runs)}
+    return {"stage2": runner.Result(registry.EXPERIMENTS["stage2"], None, Path("."), runs)}
 
 
 def test_stage2_rules_follow_the_numbers():
@@ -86,23 +91,23 @@ def test_stage2_rules_follow_the_numbers():
                    | {("esb", c): 0.2 for c in "C1 A1 D1".split()}
                    | {("esi", c): v for c, v in zip("C1 A1 D1".split(), (0.3, 2.0, 0.4))},
                    {"pure_sh": 1000, "esb": 900, "esi": 400})
-    assert paper._stage2_bound(good).verdict == paper.REPRODUCED  # ESI averages 0.9 s, every behavior < 5 s
+    assert _verdict(claims.judge_stage2_bound, good).verdict == claims.REPRODUCED  # ESI averages 0.9 s, every behavior < 5 s
     slow = _stage2({("esb", "C1"): 0.2, ("esi", "C1"): 3.0, ("pure_sh", "C1"): 12.0}, {"pure_sh": 1, "esb": 2, "esi": 3})
-    assert paper._stage2_bound(slow).verdict == paper.PARTLY
-    assert paper._stage2_pure(good).verdict == paper.REPRODUCED
-    assert paper._stage2_messages(good).verdict == paper.REPRODUCED
-    assert paper._stage2_split(good).verdict == paper.REPRODUCED
+    assert _verdict(claims.judge_stage2_bound, slow).verdict == claims.PARTLY
+    assert _verdict(claims.judge_stage2_pure, good).verdict == claims.REPRODUCED
+    assert _verdict(claims.judge_stage2_messages, good).verdict == claims.REPRODUCED
+    assert _verdict(claims.judge_stage2_split, good).verdict == claims.REPRODUCED
     bad = _stage2({(s, c): 6.0 for s in ("pure_sh", "esb", "esi") for c in ("C1", "A1", "D1")},
                   {"pure_sh": 100, "esb": 900, "esi": 400})
-    assert paper._stage2_bound(bad).verdict == paper.NOT
-    assert paper._stage2_pure(bad).verdict == paper.NOT
-    assert paper._stage2_messages(bad).verdict == paper.NOT
+    assert _verdict(claims.judge_stage2_bound, bad).verdict == claims.NOT
+    assert _verdict(claims.judge_stage2_pure, bad).verdict == claims.NOT
+    assert _verdict(claims.judge_stage2_messages, bad).verdict == claims.NOT
 
 
 def test_claims_not_run_without_their_experiment():
-    verdicts = dict((c.key, v) for c, v in paper.judge_all({}))
-    assert verdicts["stage2-bound"].verdict == paper.NOT_RUN
-    assert verdicts["sbc"].verdict in (paper.REPRODUCED, paper.PARTLY, paper.NOT)
+    verdicts = dict((c.key, v) for c, v in claims.judge_all({}))
+    assert verdicts["stage2-bound"].verdict == claims.NOT_RUN
+    assert verdicts["sbc"].verdict in (claims.REPRODUCED, claims.PARTLY, claims.NOT)
 
 
 def test_unknown_experiment_exits_2(capsys):
@@ -115,7 +120,7 @@ def test_unknown_experiment_exits_2(capsys):
 def test_quick_reproduce_writes_report_figures_and_claims(tmp_path):
     """The whole `syncsbc reproduce --quick`, as the issue asks CI to run it (a few minutes on 2 cores)."""
     out = tmp_path / "rep"
-    names = list(paper.EXPERIMENTS)
+    names = list(registry.EXPERIMENTS)
     with pytest.raises(SystemExit) as exc:
         main(["reproduce", "--quick", "--workers", "2", "--out", str(out), "--quiet"])
     assert exc.value.code == 0
@@ -126,18 +131,18 @@ def test_quick_reproduce_writes_report_figures_and_claims(tmp_path):
         assert f"figures/{name}.png" in report
     claims = report.split("## Claims", 1)[1].split("\n## ", 1)[0]
     rows = [line for line in claims.splitlines() if line.startswith("| ") and not line.startswith("| claim")]
-    assert len(rows) == len(paper.CLAIMS)
-    by_text = {c.text: c for c in paper.CLAIMS}
-    ran = {c.key for c in paper.CLAIMS if c.needs and set(c.needs) <= set(names)}
+    assert len(rows) == len(claims.CLAIMS)
+    by_text = {c.text: c for c in claims.CLAIMS}
+    ran = {c.key for c in claims.CLAIMS if c.needs and set(c.needs) <= set(names)}
     for row in rows:
         cells = [c.strip() for c in re.split(r"(?<!\\)\|", row)[1:-1]]
         claim = by_text[cells[0].replace("\\|", "|")]
         verdict = cells[3].strip("*")
-        assert verdict in (paper.REPRODUCED, paper.PARTLY, paper.NOT, paper.NOT_RUN)
+        assert verdict in (claims.REPRODUCED, claims.PARTLY, claims.NOT, claims.NOT_RUN)
         if claim.key in ran:
-            assert verdict != paper.NOT_RUN and re.search(r"\d", cells[2]), row
+            assert verdict != claims.NOT_RUN and re.search(r"\d", cells[2]), row
         elif claim.needs:
-            assert verdict == paper.NOT_RUN
+            assert verdict == claims.NOT_RUN
     # a rerun finds every run stored and simulates nothing
     stored = {n: (out / n / "results.jsonl").read_bytes() for n in names}
     with pytest.raises(SystemExit) as exc:
@@ -146,18 +151,28 @@ def test_quick_reproduce_writes_report_figures_and_claims(tmp_path):
     assert {n: (out / n / "results.jsonl").read_bytes() for n in names} == stored
 
 
-def test_architecture_ranking_reads_compare_models_table(tmp_path):
-    from syncsbc.learn.compare import markdown_table
+def test_architecture_ranking_reads_the_shipped_comparison():
+    comparison = claims.architectures()
+    ranking = claims.architecture_ranking(comparison)
+    assert len(ranking) == 6 and [a for a, _ in ranking] == sorted(comparison["results"], key=lambda a: -comparison["results"][a]["accuracy"])
+    assert claims.architecture_ranking({"results": {"tcn": {"accuracy": 0.97}}}) == []
+    # the shipped numbers are the ones docs/classifier.md publishes
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "classifier.md").read_text(encoding="utf-8")
+    for arch, acc in ranking:
+        assert re.search(rf"^\| {arch} \| [\d,]+ \| \**{acc:.4f}\**", doc, re.M), arch
 
-    accs = {"tcn": 0.97, "cnn": 0.9, "gru": 0.93, "lstm": 0.91, "rnn": 0.6, "transformer": 0.95}
-    rows = [{"arch": a, "parameters": 1000, "accuracy": acc, "macro_f1": acc, "brier": 0.1, "ece": 0.05,
-             "windows": 10, "best_epoch": 1} for a, acc in accs.items()]
-    doc = tmp_path / "classifier.md"
-    doc.write_text("# text\n\n" + markdown_table(rows) + "\nmore\n")
-    ranking = paper.architecture_ranking(doc)
-    assert ranking[0] == ("tcn", 0.97) and ranking[-1] == ("rnn", 0.6) and len(ranking) == 6
-    doc.write_text(markdown_table(rows[:3]))
-    assert paper.architecture_ranking(doc) == []
+
+def test_claim_texts_fill_every_placeholder():
+    """Every text piece a judge can name exists in claims.md, and the sbc judge fills its numbers in."""
+    import string
+
+    pieces = claims.texts()
+    fields = {name: {f for _, f, _, _ in string.Formatter().parse(text) if f} for name, text in pieces.items()}
+    assert "sbc.ours" in pieces and fields["sbc.ours"] == {"accuracy", "best", "best_accuracy"}
+    finding = claims.judge_sbc({})
+    assert {f for name, _ in finding.ours + finding.why for f in fields[name]} <= set(finding.numbers)
+    v = finding.render()
+    assert f"{claims.model_card()['test']['accuracy']:.3f}" in v.ours and "{" not in v.ours + v.why
 
 
 def test_size_radius_counts_a_swarm_that_never_concluded_as_worst():
@@ -166,9 +181,9 @@ def test_size_radius_counts_a_swarm_that_never_concluded_as_worst():
                     {"t_gt_s": 20.0, "sync": {"delta_s": delta, "n_robots": n, "concluded": concluded}},
                     {"duration_s": 120})
     runs = [run(5, 0.5, 0.2, 5), run(5, 1.2, 0.2, 5), run(16, 0.5, None, 0), run(16, 1.2, 30.0, 12)]
-    v = paper._size_radius({"size-radius": paper.Result(None, None, Path("."), runs)})
-    assert v.verdict == paper.PARTLY and "a larger radius helps" in v.why  # 0.5 m scores (0.2 + 100) / 2
-    assert paper.delta_or_end_s(runs[2]) == 100.0
+    v = _verdict(claims.judge_size_radius, {"size-radius": runner.Result(None, None, Path("."), runs)})
+    assert v.verdict == claims.PARTLY and "a larger radius helps" in v.why  # 0.5 m scores (0.2 + 100) / 2
+    assert measures.delta_or_end_s(runs[2]) == 100.0
 
 
 def test_stage1_judges_tuned_parameters_when_they_were_run():
@@ -177,14 +192,14 @@ def test_stage1_judges_tuned_parameters_when_they_were_run():
                     {"protocol": {"stack": stack}})
     default = [run("sample_hold", 20.0), run("averaging", 25.0), run("entropy", 5.0), run("variance", 30.0)]
     tuned = [run("sample_hold", 2.0), run("averaging", 3.0), run("entropy", 4.0), run("variance", -1.0)]
-    only = {"stage1": paper.Result(None, None, Path("."), default)}
-    assert paper._stage1(only).verdict == paper.NOT
-    v = paper._stage1(dict(only, **{"stage1-tuned": paper.Result(None, None, Path("."), tuned)}))
+    only = {"stage1": runner.Result(None, None, Path("."), default)}
+    assert _verdict(claims.judge_stage1, only).verdict == claims.NOT
+    v = _verdict(claims.judge_stage1, dict(only, **{"stage1-tuned": runner.Result(None, None, Path("."), tuned)}))
     # variance's early belief costs |-1| = 1 s < S&H's 2 s: the rule scores |t_b - t_GT|, early or late
-    assert v.verdict == paper.NOT and "variance" in v.why and "tuned" in v.ours
+    assert v.verdict == claims.NOT and "variance" in v.why and "tuned" in v.ours
     tuned[3] = run("variance", 9.0)
-    v = paper._stage1(dict(only, **{"stage1-tuned": paper.Result(None, None, Path("."), tuned)}))
-    assert v.verdict == paper.REPRODUCED
+    v = _verdict(claims.judge_stage1, dict(only, **{"stage1-tuned": runner.Result(None, None, Path("."), tuned)}))
+    assert v.verdict == claims.REPRODUCED
 
 
 def test_stage1_why_names_the_window_and_the_ewma_diagnostic():
@@ -195,9 +210,9 @@ def test_stage1_why_names_the_window_and_the_ewma_diagnostic():
                                                                         "formation_delay_s": [delay, delay]}}, scen)
     default = [run("sample_hold", 20.0), run("averaging", 25.0), run("entropy", 5.0), run("variance", 30.0)]
     first = [run("sample_hold", 6.0), run("averaging", 6.5), run("entropy", 6.0), run("variance", 6.2)]
-    v = paper._stage1({"stage1": paper.Result(None, None, Path("."), default),
-                       "stage1-ewma-first": paper.Result(None, None, Path("."), first)})
-    assert v.verdict == paper.NOT
+    v = _verdict(claims.judge_stage1, {"stage1": runner.Result(None, None, Path("."), default),
+                       "stage1-ewma-first": runner.Result(None, None, Path("."), first)})
+    assert v.verdict == claims.NOT
     assert "27.3 s after boot" in v.why and "after t_GT in 100% of the runs" in v.why
     assert "the order becomes sample_hold 6.0 s" in v.why and "first prediction: sample_hold 6.0 s" in v.ours
 
@@ -216,15 +231,15 @@ def test_split_claim_reads_radio_groups_and_size_radius_evidence():
           _run({"protocol.stack": "esi", "behavior.schedule.0.controller": "D1", "network.radius_m": 1.2},
                {"t_gt_s": 10.0, "sync": {"delta_s": 1.0, "n_robots": 8, "concluded": 8}, "groups": {"mean": 1.0}},
                {"duration_s": 120})]
-    results = {"stage2": paper.Result(None, None, Path("."), runs),
-               "size-radius": paper.Result(None, None, Path("."), sr)}
-    v = paper._stage2_split(results)
+    results = {"stage2": runner.Result(None, None, Path("."), runs),
+               "size-radius": runner.Result(None, None, Path("."), sr)}
+    v = _verdict(claims.judge_stage2_split, results)
     # splitting hurts ESI (9 s against 1 s), but the run that split was dispersing, not aggregating
-    assert v.verdict == paper.PARTLY and "one radio group" in v.why and "not aggregating" in v.why
+    assert v.verdict == claims.PARTLY and "one radio group" in v.why and "not aggregating" in v.why
     assert "aggregation 1.00" in v.ours and "dispersal 1.50" in v.ours
     assert "1 ESI runs: dispersal" in v.why and "9.00 s against 1.00 s" in v.why
-    alone = paper._stage2_split({"stage2": results["stage2"]})
-    assert alone.verdict == paper.NOT and "size-radius" not in alone.why
+    alone = _verdict(claims.judge_stage2_split, {"stage2": results["stage2"]})
+    assert alone.verdict == claims.NOT and "size-radius" not in alone.why
 
 
 def test_halted_anomaly_why_quotes_own_belief_and_oracle_diagnostic(tmp_path):
@@ -236,10 +251,10 @@ def test_halted_anomaly_why_quotes_own_belief_and_oracle_diagnostic(tmp_path):
         (d / "beliefs.csv").write_text("\n".join(rows) + "\n")
     scen = {"duration_s": 100, "behavior": {"overrides": [{"robots": [3], "halted": True}]}}
     summary = {"behavior": "dispersal"}
-    results = {"a": paper.Result(None, None, tmp_path, [_run({}, summary, scen, agree)]),
-               "b": paper.Result(None, None, tmp_path, [_run({}, summary, scen, flagged)])}
-    v = paper._anomaly("a", "b")(results)
-    assert v.verdict == paper.NOT and "P = 0.99" in v.why and "ends at 0.90 against 0.00" in v.why
+    results = {"a": runner.Result(None, None, tmp_path, [_run({}, summary, scen, agree)]),
+               "b": runner.Result(None, None, tmp_path, [_run({}, summary, scen, flagged)])}
+    v = _verdict(claims.judge_anomaly("a", "b"), results)
+    assert v.verdict == claims.NOT and "P = 0.99" in v.why and "ends at 0.90 against 0.00" in v.why
 
 
 def test_pure_sh_why_quotes_the_belief_spread():
@@ -248,5 +263,5 @@ def test_pure_sh_why_quotes_the_belief_spread():
         runs.append(_run({"protocol.stack": stack, "behavior.schedule.0.controller": "A1"},
                          {"sync": {"delta_s": d, "t_b": [40.0, 41.5, None], "n_robots": 3, "concluded": 3}},
                          {"control": {"boot_jitter_s": 0.5}}))
-    v = paper._stage2_pure({"stage2": paper.Result(None, None, Path("."), runs)})
-    assert v.verdict == paper.PARTLY and "1.5 s apart" in v.why and "over 0.5 s" in v.why
+    v = _verdict(claims.judge_stage2_pure, {"stage2": runner.Result(None, None, Path("."), runs)})
+    assert v.verdict == claims.PARTLY and "1.5 s apart" in v.why and "over 0.5 s" in v.why

@@ -10,6 +10,7 @@ from syncsbc import load_scenario
 from syncsbc.cli import main
 from syncsbc.errors import UserError
 from syncsbc.experiments.tune import DEFAULT_SPACES, belief_cost, load_tune
+from syncsbc.measure.summary import Summary
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ROOT / "scenarios" / "examples" / "dispersal-d1.yaml"
@@ -33,13 +34,13 @@ def segment(t_gt, delays, t_end=20.0):
 
 def test_belief_cost_charges_late_early_and_missing_beliefs():
     summary = {"sync": {"segments": [segment(5.0, [1.0, -2.0, None]), {"t_gt_s": None, "concluded": 0}]}}
-    cost = belief_cost(summary, early_weight=3.0, miss_penalty_s=4.0)
+    cost = belief_cost(Summary.from_json(summary), early_weight=3.0, miss_penalty_s=4.0)
     assert cost.robots == 3 and cost.segments == 1
     assert cost.total == pytest.approx(1.0 + 3.0 * 2.0 + (20.0 - 5.0) + 4.0)
     assert (cost.late, cost.early, cost.missed, cost.late_s) == (1, 1, 1, 1.0)
     assert cost.attrs()["early_fraction"] == pytest.approx(1 / 3)
-    assert belief_cost({"sync": segment(2.0, [0.5])}, 1.0, 0.0).total == 0.5  # a one-segment block
-    assert belief_cost({"t_gt_s": 3.0}, 1.0, 0.0).robots == 0  # physics only: nothing to score
+    assert belief_cost(Summary.from_json({"sync": segment(2.0, [0.5])}), 1.0, 0.0).total == 0.5  # a one-segment block
+    assert belief_cost(Summary.from_json({"t_gt_s": 3.0}), 1.0, 0.0).robots == 0  # physics only: nothing to score
 
 
 def test_tiny_study_writes_a_loadable_override_and_a_rerun_continues(tmp_path, capsys):

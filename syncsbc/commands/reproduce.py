@@ -24,7 +24,9 @@ def register(app: typer.Typer) -> None:
 
         from ..errors import UserError
         from ..experiments.executors import make_executor
-        from ..experiments.paper import CLAIMS, EXPERIMENTS, build_sweep, run_experiment
+        from ..experiments.claims import CLAIMS
+        from ..experiments.registry import EXPERIMENTS, build_sweep
+        from ..experiments.runner import run_experiment
         from ..experiments.report import write_report
         from ..experiments.sweep import code_version
 

@@ -13,8 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from .paper import (MEASURES, Result, Stat, Verdict, anomalous_robots, anomaly_series, delta_or_end_s, judge_all,
-                    label, stack_of, table)
+from .claims import Verdict, judge_all
+from .measures import MEASURES, anomalous_robots, anomaly_series, delta_or_end_s, functions, stack_of
+from .runner import Result
+from .stats import EMPTY, Stat, label, table
 
 
 def _plt():
@@ -41,16 +43,15 @@ def _bars(ax, groups: list[str], series: dict[str, list[Stat]], ylabel: str) -> 
 
 
 def _two_key(res: Result, measure: str) -> tuple[list[str], dict[str, list[Stat]]]:
-    """Bars for ``measure``: groups along the second varied key, one series per value of the first
-    (e.g. behaviors x stacks); further keys are pooled."""
+    """Bars for the measure with id ``measure``: groups along the second varied key, one series per value
+    of the first (e.g. behaviors x stacks); further keys are pooled."""
     keys = res.sweep.param_keys[:2]
-    tab = table(res.runs, keys, {measure: MEASURES[res.experiment.figure][measure]})
+    tab = table(res.runs, keys, {measure: MEASURES[res.experiment.figure][measure].fn})
     if len(keys) < 2:
         return [res.experiment.name], {(label(g[0]) if g else "all"): [v[measure]] for g, v in tab.items()}
     xs = list(dict.fromkeys(g[1] for g in tab))
     series = list(dict.fromkeys(g[0] for g in tab))
-    empty = Stat(float("nan"), float("nan"), 0)
-    return [label(x) for x in xs], {label(s): [tab[(s, x)][measure] if (s, x) in tab else empty for x in xs]
+    return [label(x) for x in xs], {label(s): [tab[(s, x)][measure] if (s, x) in tab else EMPTY for x in xs]
                                     for s in series}
 
 
@@ -64,15 +65,16 @@ def figure(res: Result, out: Path) -> Path | None:
         return _anomaly_figure(res, out, plt)
     if kind == "switching":
         fig, ax = plt.subplots(figsize=(6, 3.5))
-        tab = table(res.runs, ["protocol.stack"], MEASURES["switching"])
+        tab = table(res.runs, ["protocol.stack"], functions(MEASURES["switching"]))
         stacks = [g[0] for g in tab]
-        _bars(ax, stacks, {f"switch {k}": [tab[(s,)][f"Delta switch {k} (s)"] for s in stacks] for k in (1, 2)},
+        _bars(ax, stacks, {f"switch {k}": [tab[(s,)][f"delta_switch_{k}"] for s in stacks] for k in (1, 2)},
               "Delta per switch (s)")
         ax.set_yscale("symlog", linthresh=0.1)
     elif kind == "size_radius":
         stacks = list(dict.fromkeys(stack_of(r) for r in res.runs))
         fig, axes = plt.subplots(2, len(stacks), figsize=(4.5 * len(stacks), 6), squeeze=False)
-        measures = {"Delta (s)": delta_or_end_s, "msgs until conv.": MEASURES["stage2"]["msgs until conv."]}
+        msgs = MEASURES["stage2"]["msgs_until_conv"]
+        measures = {"delta_or_end": delta_or_end_s, msgs.id: msgs.fn}
         for col, stack in enumerate(stacks):
             mine = [r for r in res.runs if stack_of(r) == stack]
             tab = table(mine, ["robots.count", "network.radius_m"], measures)
@@ -84,15 +86,15 @@ def figure(res: Result, out: Path) -> Path | None:
                                 marker="o", capsize=3, label=f"{n} robots")
                 ax.set_title(stack, fontsize=9)
                 ax.set_xlabel("radio radius (m)")
-                ax.set_ylabel(m if row else "Delta (s; never concluded: to the end)")
+                ax.set_ylabel(msgs.label if row else "Delta (s; never concluded: to the end)")
                 ax.legend(fontsize=8)
                 ax.grid(alpha=0.3)
     else:
-        measures = ["|t_b - t_GT| (s)"] if kind == "stage1" else ["Delta (s)", "msgs until conv."]
+        measures = ["formation_error"] if kind == "stage1" else ["delta", "msgs_until_conv"]
         fig, axes = plt.subplots(1, len(measures), figsize=(5.5 * len(measures), 3.5), squeeze=False)
         for ax, m in zip(axes[0], measures):
             groups, series = _two_key(res, m)
-            _bars(ax, groups, series, m)
+            _bars(ax, groups, series, MEASURES[kind][m].label)
     fig.suptitle(res.experiment.title, fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -140,14 +142,13 @@ def markdown_table(res: Result) -> list[str]:
     """One row per group of varied parameters: n runs and every measure's mean ± s.e."""
     keys = list(res.experiment.group) or res.sweep.param_keys
     measures = MEASURES[res.experiment.figure]
-    tab = table(res.runs, keys, measures)
-    head = keys + ["runs"] + list(measures)
+    tab = table(res.runs, keys, functions(measures))
+    head = keys + ["runs"] + [m.label for m in measures.values()]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for g, stats in tab.items():
         n = max(s.n for s in stats.values()) if stats else 0
         lines.append("| " + " | ".join([_cell(label(v)) for v in g] + [str(n)] +
-                                       [s.fmt(3 if "fraction" in m or "switched" in m or m == "concluded" or "quarter" in m
-                                              else 0 if "msgs" in m else 2) for m, s in stats.items()]) + " |")
+                                       [s.fmt(measures[m].digits) for m, s in stats.items()]) + " |")
     return lines
 
 

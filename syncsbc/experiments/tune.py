@@ -31,6 +31,7 @@ import yaml
 from pydantic import Field, field_validator
 
 from ..errors import UserError
+from ..measure.summary import Summary
 from .store import lock_directory, write_atomic
 from .sweep import RunSet, RunSpec, code_version, expand, format_override, read_run_set, run_spec, spec_id
 
@@ -217,13 +218,13 @@ class Cost:
                 "missed_fraction": self.missed / n, "segments": self.segments, "robots": self.robots}
 
 
-def belief_cost(summary: dict[str, Any], early_weight: float, miss_penalty_s: float) -> Cost:
-    """The objective's sums for one run's summary.json (see the module docstring)."""
-    sync = summary.get("sync") or {}
+def belief_cost(summary: Summary, early_weight: float, miss_penalty_s: float) -> Cost:
+    """The objective's sums for one run's summary (see the module docstring)."""
+    sync = summary.sync
     cost = Cost()
-    for seg in sync.get("segments") or ([sync] if sync else []):
-        t_gt = seg.get("t_gt")
-        delays = seg.get("formation_delay_s")
+    for seg in (sync.segments or [sync]) if sync is not None else []:
+        t_gt = seg.t_gt_s
+        delays = seg.formation_delay_s
         if t_gt is None or delays is None:
             continue
         cost.segments += 1
@@ -231,7 +232,7 @@ def belief_cost(summary: dict[str, Any], early_weight: float, miss_penalty_s: fl
             cost.robots += 1
             if d is None:
                 cost.missed += 1
-                cost.total += (seg["t_end"] - t_gt) + miss_penalty_s
+                cost.total += (seg.t_end - t_gt) + miss_penalty_s
             elif d < 0:
                 cost.early += 1
                 cost.total += early_weight * -d
@@ -329,7 +330,7 @@ def tune_strategy(tune: Tune, strategy: str, storage, executor, out: Path, *,
         if "error" in record:
             entry["error"] = entry["error"] or record["error"]
         else:
-            entry["cost"] = entry["cost"].add(belief_cost(record["summary"], tf.early_weight, tf.miss_penalty_s))
+            entry["cost"] = entry["cost"].add(belief_cost(Summary.from_json(record["summary"]), tf.early_weight, tf.miss_penalty_s))
         if entry["left"]:
             continue
         del open_trials[number]
