@@ -6,9 +6,9 @@ import json
 import pytest
 import torch
 
-from syncsbc.learn.episodes import DatagenConfig, generate
 from syncsbc.learn.evaluate import evaluate
 from syncsbc.learn.inference import BUILTIN_PATH, load_classifier
+from syncsbc.pipeline.episodes import DatagenConfig, generate
 
 torch.set_num_threads(1)
 CARD = json.loads(BUILTIN_PATH.with_suffix(".json").read_text())

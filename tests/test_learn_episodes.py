@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from syncsbc.errors import UserError
-from syncsbc.learn.episodes import DatagenConfig, generate, variant
+from syncsbc.pipeline.episodes import DatagenConfig, generate, variant
 from syncsbc.core.controllers import KNOWN_CONTROLLERS
 
 
@@ -35,7 +35,7 @@ def _fake_simulate(t_gt):
 
 def test_stabilized_part_and_policy(monkeypatch):
     gts = {"C1": 12.0, "A1": None}
-    monkeypatch.setattr("syncsbc.sim.kernel.simulate", _fake_simulate(lambda n: gts.get(n, 3.0)))
+    monkeypatch.setattr("syncsbc.pipeline.simulation.simulate", _fake_simulate(lambda n: gts.get(n, 3.0)))
     cfg = DatagenConfig(controllers=["C1", "A1", "D1"], seeds=[0], robots=[2], duration_s=60, min_start_s=5,
                         settle_s=1.0, overrides=["sensor.rate_hz=10"], window=10, stride=5)
     ds = generate(cfg)
@@ -53,7 +53,7 @@ def test_stabilized_part_and_policy(monkeypatch):
 
 
 def test_unconverged_variants_are_rejected(monkeypatch):
-    monkeypatch.setattr("syncsbc.sim.kernel.simulate", _fake_simulate(lambda n: None if "v" in n else 1.0))
+    monkeypatch.setattr("syncsbc.pipeline.simulation.simulate", _fake_simulate(lambda n: None if "v" in n else 1.0))
     cfg = DatagenConfig(controllers=["C2"], seeds=[0, 1], robots=[2], duration_s=30, min_start_s=5, variants=2,
                         unconverged="keep")
     ds = generate(cfg)
@@ -63,7 +63,7 @@ def test_unconverged_variants_are_rejected(monkeypatch):
 
 
 def test_nothing_converged_is_a_user_error(monkeypatch):
-    monkeypatch.setattr("syncsbc.sim.kernel.simulate", _fake_simulate(lambda n: None))
+    monkeypatch.setattr("syncsbc.pipeline.simulation.simulate", _fake_simulate(lambda n: None))
     with pytest.raises(UserError, match="no episode"):
         generate(DatagenConfig(controllers=["A2"], seeds=[0], robots=[2], duration_s=30, min_start_s=5))
     with pytest.raises(UserError, match="unknown controller"):

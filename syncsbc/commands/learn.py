@@ -91,7 +91,7 @@ def register(app: typer.Typer) -> None:
         set_: list[str] = typer.Option([], "--set", help="Scenario override key.path=value (repeatable)."),
     ) -> None:
         """Run controller rollouts and write a labelled, split ToF dataset."""
-        from ..learn.episodes import DatagenConfig, generate
+        from ..pipeline.episodes import DatagenConfig, generate
 
         cfg = DatagenConfig(
             controllers=_csv(controllers) or [], seeds=_ints(seeds, "--seeds") or [],

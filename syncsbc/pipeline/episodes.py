@@ -21,9 +21,9 @@ import numpy as np
 
 from ..core.controllers import KNOWN_CONTROLLERS, ControllerParams, known_id
 from ..errors import UserError
+from ..learn.dataset import Dataset, from_streams
+from ..learn.provenance import code_version
 from ..scenario.classifier import DEFAULT_STRIDE, DEFAULT_WINDOW
-from .dataset import Dataset, from_streams
-from .provenance import code_version
 
 #: HeRo firmware limits the variants are clipped to: linear m/s, angular rad/s.
 MAX_SPEED_MPS = 0.20
@@ -101,7 +101,7 @@ def _segment_field(seg: Any, name: str) -> Any:
 
 def generate(cfg: DatagenConfig, on_episode: Callable[[int, str], None] | None = None) -> Dataset:
     """Simulate every episode of ``cfg`` and return the split dataset (not yet written)."""
-    from ..sim.kernel import simulate
+    from .simulation import simulate
 
     streams, labels, records, episodes = [], [], [], []
     rate_hz = None
