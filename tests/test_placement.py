@@ -140,6 +140,21 @@ def test_explicit_poses_are_used_as_given_with_wrapped_headings():
     np.testing.assert_allclose(poses[:, 2], [0.5, 4.0 - 2 * math.pi])
 
 
+def test_grid_layout_is_the_one_the_checker_and_the_placement_use():
+    """The authors' 4 x 2 block from the shared geometry, and a rejected grid's numbers in the error."""
+    from syncsbc.core.geometry import grid_layout
+
+    grid = grid_layout(8, 1.71, 0.058, 0.38, 0.7)
+    assert (grid.columns, grid.rows) == (4, 2)
+    assert grid.extent_m(0.058) == pytest.approx((3 * 0.38 + 0.116, 0.7 + 0.116))
+    placed = initial_poses(ArenaConfig(), RobotsConfig(), np.random.default_rng(0))[:, :2]
+    np.testing.assert_array_equal(placed, grid.centres(1.71, 1.42))
+    wide = RobotsConfig(count=8, placement=GridPlacement(columns=8))
+    need_w, _ = grid_layout(8, 1.71, 0.058, 0.38, 0.7, columns=8).extent_m(0.058)
+    with pytest.raises(ValueError, match=f"needs {need_w:.3f} m x"):
+        check_placement(ArenaConfig(), wide)
+
+
 def test_wrap_angle_range():
     a = wrap_angle(np.array([-math.pi, math.pi, 3 * math.pi, -7.0, 0.0]))
     assert np.all((a >= -math.pi) & (a < math.pi))

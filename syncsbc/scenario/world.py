@@ -7,6 +7,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import Field, model_validator
 
+from ..core.geometry import GridLayout, grid_layout, inside, scaled_arena_m
 from .base import Section
 from .overlap import first_overlap
 
@@ -32,8 +33,7 @@ class ArenaConfig(Section):
         """Effective (width_m, height_m) for a swarm of ``count`` robots."""
         if not self.scale_with_robots:
             return self.width_m, self.height_m
-        k = math.sqrt(count / DEFAULT_ROBOTS)
-        return self.width_m * k, self.height_m * k
+        return scaled_arena_m(self.width_m, self.height_m, count, DEFAULT_ROBOTS)
 
 
 class GridPlacement(Section):
@@ -52,14 +52,9 @@ class GridPlacement(Section):
         "random", description="Initial headings: uniform random (seeded) or all 0 rad."
     )
 
-
-    def columns_for(self, count: int, width_m: float, radius_m: float) -> int:
-        """Robots per row for ``count`` robots in an arena ``width_m`` wide (see ``columns``)."""
-        if self.columns is not None:
-            return self.columns
-        fit = max(1, int((width_m - 2 * radius_m) // self.dx_m) + 1)
-        balanced = math.ceil(math.sqrt(count * self.dy_m / self.dx_m))
-        return max(1, min(fit, balanced, count))
+    def layout(self, count: int, width_m: float, radius_m: float) -> GridLayout:
+        """The grid of ``count`` robots in an arena ``width_m`` wide (columns: see ``columns``)."""
+        return grid_layout(count, width_m, radius_m, self.dx_m, self.dy_m, self.columns)
 
 
 class RandomPlacement(Section):
@@ -142,7 +137,7 @@ def check_placement(arena: ArenaConfig, robots: RobotsConfig) -> None:
         raise ValueError(f"robots.radius_m: robots of radius {r} m do not fit an arena of {w:.3f} m x {h:.3f} m")
     if isinstance(p, ExplicitPlacement):
         for i, pose in enumerate(p.poses):
-            if not (r <= pose.x_m <= w - r and r <= pose.y_m <= h - r):
+            if not inside(pose.x_m, pose.y_m, w, h, r):
                 raise ValueError(
                     f"robots.placement.poses.{i}: ({pose.x_m}, {pose.y_m}) is not inside the "
                     f"{w:.3f} m x {h:.3f} m arena with the body radius {r} m"
@@ -151,15 +146,13 @@ def check_placement(arena: ArenaConfig, robots: RobotsConfig) -> None:
         if pair is not None:
             raise ValueError(f"robots.placement.poses: robots {pair[0]} and {pair[1]} overlap")
     elif isinstance(p, GridPlacement):
-        cols = p.columns_for(robots.count, w, r)
-        rows = math.ceil(robots.count / cols)
-        need_w = (min(cols, robots.count) - 1) * p.dx_m + 2 * r
-        need_h = (rows - 1) * p.dy_m + 2 * r
-        if p.dx_m < 2 * r or (rows > 1 and p.dy_m < 2 * r):
+        grid = p.layout(robots.count, w, r)
+        if grid.overlaps(r):
             raise ValueError(f"robots.placement: grid spacing is smaller than a robot's diameter ({2 * r} m): robots would overlap")
-        if need_w > w + 1e-9 or need_h > h + 1e-9:
+        if not grid.fits(w, h, r):
+            need_w, need_h = grid.extent_m(r)
             raise ValueError(
-                f"robots.placement: a grid of {robots.count} robots ({cols} per row, {rows} rows) needs "
+                f"robots.placement: a grid of {robots.count} robots ({grid.columns} per row, {grid.rows} rows) needs "
                 f"{need_w:.3f} m x {need_h:.3f} m but the arena is {w:.3f} m x {h:.3f} m"
             )
     else:  # random

@@ -3,8 +3,8 @@
 Poses are (x_m, y_m, theta_rad) with the origin at the arena's lower-left corner, x along the width and
 theta measured counter-clockwise from +x, wrapped to [-pi, pi). The arena size is
 ``arena.size_for(robots.count)``. ``syncsbc.scenario.world.check_placement`` validates a configuration
-beforehand; every configuration it accepts for the grid and explicit kinds is placed here exactly as it
-checked it.
+beforehand; the grid's layout comes from ``syncsbc.core.geometry`` for both, so every grid and explicit
+configuration it accepts is placed here exactly as it checked it.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ..core.geometry import wrap_angle
 from ..scenario.world import ArenaConfig, ExplicitPlacement, GridPlacement, RandomPlacement, RobotsConfig
 
 #: Candidates drawn at once per robot during rejection sampling (a speed knob; counted against max_tries).
@@ -27,7 +28,7 @@ def initial_poses(arena: ArenaConfig, robots: RobotsConfig, rng: np.random.Gener
     w, h = arena.size_for(robots.count)
     p = robots.placement
     if isinstance(p, GridPlacement):
-        xy = grid_positions(w, h, robots.count, robots.radius_m, p)
+        xy = p.layout(robots.count, w, robots.radius_m).centres(w, h)
         theta = rng.uniform(-math.pi, math.pi, robots.count) if p.heading == "random" else np.zeros(robots.count)
     elif isinstance(p, RandomPlacement):
         xy = random_positions(w, h, robots.count, robots.radius_m, p, rng)
@@ -38,31 +39,6 @@ def initial_poses(arena: ArenaConfig, robots: RobotsConfig, rng: np.random.Gener
     else:  # pragma: no cover - the pydantic union admits only the three kinds
         raise TypeError(f"unknown placement {type(p).__name__}")
     return np.column_stack([xy, wrap_angle(theta)])
-
-
-def wrap_angle(theta: np.ndarray) -> np.ndarray:
-    """Angles in radians wrapped to [-pi, pi)."""
-    return (np.asarray(theta, dtype=float) + math.pi) % (2 * math.pi) - math.pi
-
-
-def grid_columns(w: float, radius_m: float, p: GridPlacement, n: int) -> int:
-    """Robots per grid row in an arena ``w`` metres wide (the rule of ``GridPlacement.columns_for``)."""
-    return p.columns_for(n, w, radius_m)
-
-
-def grid_positions(w: float, h: float, n: int, radius_m: float, p: GridPlacement) -> np.ndarray:
-    """(n, 2) grid centres, metres: row-major from the bottom-left, the whole block centred in w x h.
-
-    Columns stay aligned; a partly filled last row starts at the left column.
-    """
-    cols = grid_columns(w, radius_m, p, n)
-    rows = math.ceil(n / cols)
-    span_x = (min(cols, n) - 1) * p.dx_m
-    span_y = (rows - 1) * p.dy_m
-    i = np.arange(n)
-    x = (w - span_x) / 2 + (i % cols) * p.dx_m
-    y = (h - span_y) / 2 + (i // cols) * p.dy_m
-    return np.column_stack([x, y])
 
 
 def random_positions(
