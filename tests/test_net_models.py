@@ -103,3 +103,67 @@ def test_gilbert_elliott_loss_comes_in_bursts_at_the_stationary_rate():
     # Links are independent chains.
     other = [bool(model.split(3, [4], None)[1]) for _ in range(2000)]
     assert model.bad.keys() >= {(0, 1), (3, 4)} and 0 < np.mean(other) < 1
+
+
+# --------------------------------------------------------------------------- the section -> model maps
+
+#: One section of each type (non-default values where they matter) and the runtime model it must build.
+_LATENCY_CASES = {
+    "constant": ({"model": "constant", "delay_s": 0.02, "per": "copy"}, "FixedLatency"),
+    "uniform": ({"model": "uniform", "low_s": 0.01, "high_s": 0.02}, "DrawnLatency"),
+    "exponential": ({"model": "exponential", "min_s": 0.01, "mean_s": 0.02}, "DrawnLatency"),
+    "lognormal": ({"model": "lognormal", "min_s": 0.01, "mean_s": 0.02}, "DrawnLatency"),
+    "per_link": ({"model": "per_link", "base_low_s": 0.01, "base_high_s": 0.02, "jitter_mean_s": 0.0}, "LinkLatency"),
+}
+_LOSS_CASES = {
+    "bernoulli": ({"model": "bernoulli", "p": 0.25}, "Bernoulli"),
+    "logistic": ({"model": "logistic"}, "Logistic"),
+    "log_distance": ({"model": "log_distance"}, "LogDistance"),
+    "gilbert_elliott": ({"model": "gilbert_elliott"}, "GilbertElliott"),
+}
+
+
+def test_every_section_type_has_exactly_one_runtime_model():
+    from syncsbc.net.models import LATENCY_MODELS, LOSS_MODELS
+    from syncsbc.scenario.network import LATENCY_SECTIONS, LOSS_SECTIONS
+
+    assert set(LATENCY_MODELS) == set(LATENCY_SECTIONS) and len(LATENCY_SECTIONS) == len(_LATENCY_CASES)
+    assert set(LOSS_MODELS) == set(LOSS_SECTIONS) and len(LOSS_SECTIONS) == len(_LOSS_CASES)
+    assert {cls.model_fields["model"].default for cls in LATENCY_SECTIONS} == set(_LATENCY_CASES)
+    assert {cls.model_fields["model"].default for cls in LOSS_SECTIONS} == set(_LOSS_CASES)
+
+
+@pytest.mark.parametrize("name", sorted(_LATENCY_CASES))
+def test_each_latency_section_builds_its_model_with_its_values(name):
+    spec, runtime = _LATENCY_CASES[name]
+    model = latency(**spec)
+    assert type(model).__name__ == runtime
+    section = NetworkConfig.model_validate({"latency": spec}).latency
+    assert model.support_s == section.support_s()
+    assert model.per_copy == (section.per == "copy")
+    x = draws(model, 2000)
+    assert x.min() >= section.support_s()[0] and x.max() <= section.support_s()[1]
+    assert x.mean() == pytest.approx(0.02 if name in ("constant", "exponential", "lognormal") else 0.015, rel=0.1)
+
+
+@pytest.mark.parametrize("name", sorted(_LOSS_CASES))
+def test_each_loss_section_builds_its_model_from_the_loss_stream(name):
+    spec, runtime = _LOSS_CASES[name]
+    a, b = loss(**spec), loss(**spec)
+    assert type(a).__name__ == runtime
+    receivers, dists = list(range(400)), [0.68] * 400
+    kept_a, lost_a = a.split(0, receivers, dists)
+    assert (kept_a, lost_a) == b.split(0, receivers, dists)  # seeded: the same stream, the same decisions
+    assert 0 < len(lost_a) < 400 and sorted([*kept_a, *lost_a]) == receivers
+
+
+def test_a_section_without_a_runtime_model_is_refused():
+    from syncsbc.scenario.base import Section
+
+    class Teleport(Section):
+        model: str = "teleport"
+
+    with pytest.raises(TypeError, match="no runtime model for the section Teleport"):
+        latency_model(Teleport(), RandomStreams(1))
+    with pytest.raises(TypeError, match="Teleport"):
+        loss_model(Teleport(), RandomStreams(1))

@@ -1,14 +1,15 @@
 """Latency and loss models: when a copy arrives, and whether it is lost on the way.
 
 Built from the ``network.latency`` and ``network.loss`` sections with ``latency_model`` and
-``loss_model``. Every draw comes from a named seeded stream: ``net.latency`` for delays, ``net.loss``
+``loss_model``, through one map per kind from section type to runtime model (``LATENCY_MODELS``,
+``LOSS_MODELS``; a test keeps them covering ``scenario.network``'s sections). Every draw comes from a named seeded stream: ``net.latency`` for delays, ``net.loss``
 for loss decisions, ``net.link`` (indexed by sender and receiver) for per-link base delays.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -104,25 +105,49 @@ class LinkLatency(Latency):
         return base + self._jitter() if self._jitter is not None else base
 
 
+def _fixed(cfg: ConstantLatency, streams: RandomStreams) -> Latency:
+    return FixedLatency(cfg.delay_s, cfg.per == "copy")
+
+
+def _uniform(cfg: UniformLatency, streams: RandomStreams) -> Latency:
+    lo, hi = cfg.low_s, cfg.high_s
+    draws = Draws(streams.generator("net.latency"), lambda r, n: r.uniform(lo, hi, n))
+    return DrawnLatency(draws, cfg.support_s(), cfg.per == "copy")
+
+
+def _exponential(cfg: ExponentialLatency, streams: RandomStreams) -> Latency:
+    lo, scale = cfg.min_s, cfg.mean_s - cfg.min_s
+    draws = Draws(streams.generator("net.latency"), lambda r, n: lo + r.exponential(scale, n))
+    return DrawnLatency(draws, cfg.support_s(), cfg.per == "copy")
+
+
+def _lognormal(cfg: LognormalLatency, streams: RandomStreams) -> Latency:
+    lo, sigma = cfg.min_s, cfg.sigma
+    mu = math.log(cfg.mean_s - cfg.min_s) - sigma * sigma / 2
+    draws = Draws(streams.generator("net.latency"), lambda r, n: lo + r.lognormal(mu, sigma, n))
+    return DrawnLatency(draws, cfg.support_s(), cfg.per == "copy")
+
+
+#: The runtime latency model of each ``network.latency`` section type (one entry per ``LATENCY_SECTIONS``).
+LATENCY_MODELS: dict[type, Callable[[Any, RandomStreams], Latency]] = {
+    ConstantLatency: _fixed,
+    UniformLatency: _uniform,
+    ExponentialLatency: _exponential,
+    LognormalLatency: _lognormal,
+    PerLinkLatency: LinkLatency,
+}
+
+
 def latency_model(cfg, streams: RandomStreams) -> Latency:
     """The latency model of a ``network.latency`` section."""
-    per_copy = cfg.per == "copy"
-    if isinstance(cfg, ConstantLatency):
-        return FixedLatency(cfg.delay_s, per_copy)
-    if isinstance(cfg, PerLinkLatency):
-        return LinkLatency(cfg, streams)
-    rng = streams.generator("net.latency")
-    if isinstance(cfg, UniformLatency):
-        lo, hi = cfg.low_s, cfg.high_s
-        return DrawnLatency(Draws(rng, lambda r, n: r.uniform(lo, hi, n)), cfg.support_s(), per_copy)
-    if isinstance(cfg, ExponentialLatency):
-        lo, scale = cfg.min_s, cfg.mean_s - cfg.min_s
-        return DrawnLatency(Draws(rng, lambda r, n: lo + r.exponential(scale, n)), cfg.support_s(), per_copy)
-    if isinstance(cfg, LognormalLatency):
-        lo, sigma = cfg.min_s, cfg.sigma
-        mu = math.log(cfg.mean_s - cfg.min_s) - sigma * sigma / 2
-        return DrawnLatency(Draws(rng, lambda r, n: lo + r.lognormal(mu, sigma, n)), cfg.support_s(), per_copy)
-    raise TypeError(f"unknown latency section {cfg!r}")
+    return _build(LATENCY_MODELS, cfg, streams)
+
+
+def _build(models: dict, cfg, streams: RandomStreams):
+    build = models.get(type(cfg))
+    if build is None:
+        raise TypeError(f"no runtime model for the section {type(cfg).__name__}")
+    return build(cfg, streams)
 
 
 # --------------------------------------------------------------------------- loss
@@ -231,15 +256,19 @@ class GilbertElliott(Loss):
         return kept, lost
 
 
+def _loss_draws(streams: RandomStreams) -> Draws:
+    return Draws(streams.generator("net.loss"))
+
+
+#: The runtime loss model of each ``network.loss`` section type (one entry per ``LOSS_SECTIONS``).
+LOSS_MODELS: dict[type, Callable[[Any, RandomStreams], Loss]] = {
+    BernoulliLoss: lambda cfg, streams: Bernoulli(cfg.p, _loss_draws(streams)),
+    LogisticLoss: lambda cfg, streams: Logistic(cfg, _loss_draws(streams)),
+    LogDistanceLoss: lambda cfg, streams: LogDistance(cfg, _loss_draws(streams)),
+    GilbertElliottLoss: lambda cfg, streams: GilbertElliott(cfg, _loss_draws(streams)),
+}
+
+
 def loss_model(cfg, streams: RandomStreams) -> Loss:
-    """The loss model of a ``network.loss`` section."""
-    draws = Draws(streams.generator("net.loss"))
-    if isinstance(cfg, BernoulliLoss):
-        return Bernoulli(cfg.p, draws)
-    if isinstance(cfg, LogisticLoss):
-        return Logistic(cfg, draws)
-    if isinstance(cfg, LogDistanceLoss):
-        return LogDistance(cfg, draws)
-    if isinstance(cfg, GilbertElliottLoss):
-        return GilbertElliott(cfg, draws)
-    raise TypeError(f"unknown loss section {cfg!r}")
+    """The loss model of a ``network.loss`` section (its draws from the ``net.loss`` stream)."""
+    return _build(LOSS_MODELS, cfg, streams)

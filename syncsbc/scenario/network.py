@@ -1,7 +1,8 @@
 """Scenario section ``network``: who hears whom (radius, occlusion), when (latency), whether (loss, capacity).
 
 Latency and loss are tagged by ``model:``; each model's parameters carry their unit in their name.
-The medium (``syncsbc.net.medium``) reads this section; faults live in ``faults`` (``scenario/faults.py``).
+The medium (``syncsbc.net.medium``) reads this section, and builds each latency and loss model from
+its section through one map (``syncsbc.net.models``); faults live in ``faults`` (``scenario/faults.py``).
 """
 
 from __future__ import annotations
@@ -139,9 +140,9 @@ class PerLinkLatency(Section):
         return self.base_low_s, (self.base_high_s if self.jitter_mean_s == 0 else math.inf)
 
 
-LatencyConfig = tagged_union(
-    "latency", ConstantLatency, UniformLatency, ExponentialLatency, LognormalLatency, PerLinkLatency
-)
+#: Every latency section; ``syncsbc.net.models.LATENCY_MODELS`` maps each to its runtime model.
+LATENCY_SECTIONS = (ConstantLatency, UniformLatency, ExponentialLatency, LognormalLatency, PerLinkLatency)
+LatencyConfig = tagged_union("latency", *LATENCY_SECTIONS)
 
 
 # --------------------------------------------------------------------------- loss
@@ -192,7 +193,9 @@ class GilbertElliottLoss(Section):
         return self.p_good_to_bad / total if total > 0 else 0.0
 
 
-LossConfig = tagged_union("loss", BernoulliLoss, LogisticLoss, LogDistanceLoss, GilbertElliottLoss)
+#: Every loss section; ``syncsbc.net.models.LOSS_MODELS`` maps each to its runtime model.
+LOSS_SECTIONS = (BernoulliLoss, LogisticLoss, LogDistanceLoss, GilbertElliottLoss)
+LossConfig = tagged_union("loss", *LOSS_SECTIONS)
 
 
 # --------------------------------------------------------------------------- the rest
