@@ -12,7 +12,7 @@ import sys
 import typer
 from rich.console import Console
 
-from .errors import UserError
+from .errors import RunFailure, UserError
 
 app = typer.Typer(
     name="syncsbc",
@@ -61,6 +61,11 @@ def main(argv: list[str] | None = None) -> None:
             raise
         err.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
         sys.exit(2)
+    except RunFailure as exc:
+        if debug:
+            raise
+        err.print(f"[bold red]failed:[/] {exc}", highlight=False, soft_wrap=True)
+        sys.exit(1)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
     except typer.Abort:

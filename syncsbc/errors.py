@@ -15,3 +15,10 @@ class UserError(Exception):
         parts = [p for p in (source, field) if p]
         prefix = ": ".join(parts)
         super().__init__(f"{prefix}: {message}" if prefix else message)
+
+
+class RunFailure(Exception):
+    """Work that could not finish for a reason outside the user's input (a lost cluster, say).
+
+    The CLI prints it as one line and exits with code 1; ``--debug`` shows the traceback.
+    """

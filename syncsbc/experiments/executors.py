@@ -13,10 +13,18 @@ import logging
 from abc import ABC, abstractmethod
 from typing import Any, Callable, Iterable, Iterator
 
-from ..errors import UserError
+from ..errors import RunFailure, UserError
 
 #: How long to try reaching a Dask scheduler before giving up, seconds.
 CONNECT_TIMEOUT_S = 5.0
+#: How long a Dask cluster may have no worker (at the start or later) before the sweep gives up, seconds.
+NO_WORKERS_TIMEOUT_S = 30.0
+#: Attempts per run when the worker running it is lost (killed, out of memory): the first and 2 retries.
+MAX_ATTEMPTS = 3
+
+
+class WorkerLost(Exception):
+    """The process running a call died before returning; the call may be tried again."""
 
 
 class Executor(ABC):
@@ -35,6 +43,13 @@ class Executor(ABC):
 
     def close(self, abort: bool = False) -> None:
         """Release the workers; ``abort`` (on an error or Ctrl-C) stops runs still going."""
+
+    def lost(self, exc: BaseException) -> bool:
+        """Whether ``exc`` (raised by a future's ``result()``) means its worker died, not that the call raised."""
+        return isinstance(exc, WorkerLost)
+
+    def recover(self) -> None:
+        """Make the executor usable again after a lost worker (a local pool is rebuilt)."""
 
     def __enter__(self) -> "Executor":
         return self
@@ -66,14 +81,26 @@ class LokyExecutor(Executor):
     """``workers`` local processes from joblib's loky (which notices and reports a worker that dies)."""
 
     def __init__(self, workers: int):
-        from joblib.externals.loky import ProcessPoolExecutor
-
         self.workers = int(workers)
         self.where = f"{self.workers} local worker processes"
-        self._pool = ProcessPoolExecutor(max_workers=self.workers)
+        self._pool = self._new_pool()
+
+    def _new_pool(self):
+        from joblib.externals.loky import ProcessPoolExecutor
+
+        return ProcessPoolExecutor(max_workers=self.workers)
 
     def submit(self, fn, arg):
         return self._pool.submit(fn, arg)
+
+    def lost(self, exc):
+        from joblib.externals.loky.process_executor import BrokenProcessPool
+
+        return isinstance(exc, (BrokenProcessPool, WorkerLost))
+
+    def recover(self):
+        self._pool.shutdown(wait=False, kill_workers=True)
+        self._pool = self._new_pool()
 
     def wait_first(self, futures):
         from joblib.externals.loky import FIRST_COMPLETED, wait
@@ -90,10 +117,13 @@ class DaskExecutor(Executor):
     ``workers`` single-threaded processes. An unreachable scheduler is a UserError after ``timeout_s``
     (default CONNECT_TIMEOUT_S)."""
 
-    def __init__(self, address: str, workers: int = 1, timeout_s: float | None = None):
+    def __init__(self, address: str, workers: int = 1, timeout_s: float | None = None,
+                 no_workers_timeout_s: float | None = None):
         from distributed import Client, LocalCluster
 
         timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else timeout_s
+        self._address = address
+        self._no_workers_s = NO_WORKERS_TIMEOUT_S if no_workers_timeout_s is None else no_workers_timeout_s
 
         self._cluster = None
         if address == "local":
@@ -108,22 +138,67 @@ class DaskExecutor(Executor):
             except (OSError, TimeoutError, ValueError) as exc:
                 first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
                 raise UserError(f"cannot reach the Dask scheduler at {address}: {first}", source="--dask") from None
+        try:
+            self._client.wait_for_workers(1, timeout=self._no_workers_s)
+        except (TimeoutError, OSError):
+            self.close()
+            raise UserError(f"the Dask cluster at {address} has no workers (waited {self._no_workers_s:g} s)",
+                            source="--dask") from None
         self.workers = max(1, sum(self._client.nthreads().values()))
         self.where = f"Dask at {address} ({self.workers} worker threads)"
 
     def submit(self, fn, arg):
-        return self._client.submit(fn, arg, pure=False)
+        try:
+            return self._client.submit(fn, arg, pure=False)
+        except Exception as exc:  # the client lost its scheduler
+            raise self._lost_scheduler(exc) from None
+
+    def _lost_scheduler(self, exc: BaseException) -> RunFailure:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        return RunFailure(f"lost the Dask scheduler at {self._address}: {first}; finished runs are in the store, "
+                          "a rerun continues from them")
+
+    def lost(self, exc):
+        from distributed.scheduler import KilledWorker
+
+        return isinstance(exc, (KilledWorker, WorkerLost))
 
     def wait_first(self, futures):
+        import time
+
         from distributed import wait
 
-        done, pending = wait(list(futures), return_when="FIRST_COMPLETED")
-        return set(done), set(pending)
+        idle_since = None
+        while True:
+            try:
+                done, pending = wait(list(futures), timeout=1.0, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                done, pending = set(), set(futures)
+            except Exception as exc:  # CommClosedError and kin: the scheduler is gone
+                raise self._lost_scheduler(exc) from None
+            if done:
+                return set(done), set(pending)
+            if self._client.status not in ("running", "connecting"):
+                raise self._lost_scheduler(RuntimeError(f"client {self._client.status}"))
+            try:
+                workers = len(self._client.nthreads())
+            except Exception as exc:
+                raise self._lost_scheduler(exc) from None
+            if workers:
+                idle_since = None
+            elif idle_since is None:
+                idle_since = time.monotonic()
+            elif time.monotonic() - idle_since > self._no_workers_s:
+                raise RunFailure(f"the Dask cluster at {self._address} has had no workers for {self._no_workers_s:g} s; "
+                                 "finished runs are in the store, a rerun continues from them")
 
     def close(self, abort: bool = False) -> None:
-        self._client.close()
-        if self._cluster is not None:
-            self._cluster.close()
+        try:
+            self._client.close()
+            if self._cluster is not None:
+                self._cluster.close()
+        except Exception:  # closing after a lost scheduler must not hide why the sweep stopped
+            pass
 
 
 def make_executor(workers: int = 1, dask: str | None = None, timeout_s: float | None = None) -> Executor:
@@ -136,26 +211,62 @@ def make_executor(workers: int = 1, dask: str | None = None, timeout_s: float | 
 
 
 def completed(executor: Executor, fn: Callable[[Any], Any], items: Iterable[Any],
-              max_in_flight: int | None = None) -> Iterator[tuple[Any, Any]]:
+              max_in_flight: int | None = None,
+              on_lost: Callable[[Any, int, BaseException], Any] | None = None,
+              max_attempts: int = MAX_ATTEMPTS) -> Iterator[tuple[Any, Any]]:
     """Run ``fn`` on each item, yielding ``(item, result)`` as runs finish, with at most ``max_in_flight``
     submitted and not yet yielded (default: twice the workers). ``items`` is pulled lazily, only when a
     slot is free, so a caller may decide the next item from the results so far. A worker's exception is
-    raised here."""
+    raised here.
+
+    When a worker dies (SIGKILL, out of memory) its calls are tried again, up to ``max_attempts`` in all;
+    after a loss the calls that were in flight are retried one at a time, so a call that kills its worker
+    is found without costing the others their attempts. A call lost ``max_attempts`` times yields
+    ``on_lost(item, attempts, exc)`` as its result (or, without ``on_lost``, ends with a RunFailure).
+    """
     limit = max_in_flight or (1 if isinstance(executor, InlineExecutor) else 2 * executor.workers)
     source = iter(items)
-    in_flight: dict[Any, Any] = {}
+    in_flight: dict[Any, tuple[Any, int]] = {}
+    suspects: list[tuple[Any, int]] = []  # (item, attempts so far) lost with a worker, retried alone
     exhausted = False
     while True:
-        while not exhausted and len(in_flight) < limit:
-            try:
-                item = next(source)
-            except StopIteration:
-                exhausted = True
+        while len(in_flight) < (1 if suspects else limit):
+            if suspects:
+                item, attempts = suspects.pop(0)
+            elif not exhausted:
+                try:
+                    item, attempts = next(source), 0
+                except StopIteration:
+                    exhausted = True
+                    break
+            else:
                 break
-            in_flight[executor.submit(fn, item)] = item
+            in_flight[executor.submit(fn, item)] = (item, attempts + 1)
         if not in_flight:
             return
         done, _ = executor.wait_first(set(in_flight))
+        broken = False
         for future in done:
-            item = in_flight.pop(future)
-            yield item, future.result()
+            item, attempts = in_flight.pop(future)
+            try:
+                result = future.result()
+            except BaseException as exc:
+                if not executor.lost(exc):
+                    raise
+                broken = True
+                if attempts < max_attempts:
+                    suspects.append((item, attempts))
+                    continue
+                if on_lost is None:
+                    raise RunFailure(f"a worker was lost {attempts} times running the same call ({type(exc).__name__})") from None
+                result = on_lost(item, attempts, exc)
+            yield item, result
+        if broken and isinstance(executor, LokyExecutor):
+            # a broken pool fails every call still in flight: keep what finished, retry the rest on a fresh pool
+            for future, (item, attempts) in list(in_flight.items()):
+                if future.done() and future.exception() is None:
+                    yield item, future.result()
+                else:
+                    suspects.append((item, attempts))
+            in_flight.clear()
+            executor.recover()

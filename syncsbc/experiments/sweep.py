@@ -333,6 +333,12 @@ def deterministic(summary: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in summary.items() if k not in WALL_CLOCK_FIELDS}
 
 
+def _lost_record(spec: RunSpec, attempts: int, exc: BaseException) -> dict[str, Any]:
+    """The failure record of a run whose worker died on every attempt (recorded in failures.jsonl)."""
+    return {"id": spec.id, "error": f"worker lost on each of {attempts} attempts ({type(exc).__name__}: "
+            f"{str(exc).splitlines()[0] if str(exc) else 'no message'})", "traceback": ""}
+
+
 @dataclass
 class SweepOutcome:
     """What ``run_sweep`` did: runs in the sweep, already finished before, run now, and those that raised."""
@@ -373,7 +379,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor, *, keep_runs: bool = 
         finished = 0
         if progress:
             progress(0, len(todo), 0)
-        for _spec, record in completed(executor, run_spec, todo):
+        for _spec, record in completed(executor, run_spec, todo, on_lost=_lost_record):
             if "error" in record:
                 store.append_failure(record)
                 failures.append(record)
