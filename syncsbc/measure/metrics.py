@@ -17,8 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Metric names, in the column order of metrics.csv.
-METRIC_NAMES: tuple[str, ...] = ("scatter", "radial_variance", "average_speed", "angular_momentum", "group_rotation")
+from ..core.columns import METRIC_NAMES  # metric names, in the column order of metrics.csv
 
 
 def half_diagonal_m(arena_w_m: float, arena_h_m: float) -> float:

@@ -27,6 +27,8 @@ from typing import Iterator
 
 import numpy as np
 
+from ..core.columns import MESSAGES_COLUMNS
+
 #: Why a copy may be dropped.
 REASONS = ("out_of_range", "loss", "partition", "blackout", "collision", "queue_full", "crashed", "occluded")
 #: Event codes: 0 send, 1 deliver, 2 + REASONS.index(reason) for a drop.
@@ -34,7 +36,7 @@ SEND, DELIVER = 0, 1
 DROP = {reason: 2 + i for i, reason in enumerate(REASONS)}
 OUT_OF_RANGE, LOSS, PARTITION, BLACKOUT, COLLISION, QUEUE_FULL, CRASHED, OCCLUDED = (DROP[r] for r in REASONS)
 
-COLUMNS = ("t_s", "event", "msg_id", "kind", "sender", "receiver", "bytes", "latency_s", "reason", "duplicate")
+COLUMNS = MESSAGES_COLUMNS  #: the header of messages.csv (declared in syncsbc.core.columns)
 
 Row = tuple[float, str, int, str, int, int | None, int, float | None, str | None, int]
 

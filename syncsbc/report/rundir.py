@@ -23,14 +23,9 @@ from typing import Any
 import numpy as np
 
 from ..core.classes import CLASSES
+from ..core.columns import BELIEFS_KEYS, BELIEFS_REQUIRED, MESSAGES_REQUIRED, METRICS_REQUIRED, ROBOTS_REQUIRED, TIME_COLUMNS
 from ..errors import UserError
 from ..scenario import yamlio
-from ..measure.metrics import METRIC_NAMES
-
-METRICS_COLUMNS = ("time_s", *METRIC_NAMES)
-ROBOTS_COLUMNS = ("time_s", "robot", "x_m", "y_m", "theta_rad", "v_mps", "omega_radps", "tof_m", "detected")
-MESSAGES_COLUMNS = ("time_s", "event")
-BELIEFS_COLUMNS = ("time_s", "robot")
 
 DEFAULT_ARENA_M = (1.71, 1.42)
 DEFAULT_RADIUS_M = 0.058
@@ -153,11 +148,12 @@ def _check_times(table: dict[str, np.ndarray], path: Path) -> None:
 
 
 def _time_alias(table: dict[str, np.ndarray], path: Path) -> dict[str, np.ndarray]:
-    """Accept ``t_s`` for the time column (the message journal's name); it must hold numbers."""
-    if "time_s" not in table and "t_s" in table:
-        table = {("time_s" if k == "t_s" else k): v for k, v in table.items()}
-    if "time_s" not in table:
-        raise UserError("missing column time_s (or t_s)", source=str(path))
+    """Accept any of ``TIME_COLUMNS`` for the time column (read as ``time_s``); it must hold numbers."""
+    name = next((c for c in TIME_COLUMNS if c in table), None)
+    if name is None:
+        raise UserError(f"missing column {TIME_COLUMNS[0]} (or {', '.join(TIME_COLUMNS[1:])})", source=str(path))
+    if name != "time_s":
+        table = {("time_s" if k == name else k): v for k, v in table.items()}
     t = table["time_s"]
     if t.dtype.kind != "f" or t.ndim != 1:
         for i, cell in enumerate(t.tolist()):
@@ -351,7 +347,7 @@ class RunDir:
     def metrics(self) -> dict[str, np.ndarray]:
         """metrics.csv: column -> (T,) array (time_s seconds, metric values, converged 0/1 if present)."""
         p = self.path / "metrics.csv"
-        table = read_csv(p, required=METRICS_COLUMNS)
+        table = read_csv(p, required=METRICS_REQUIRED)
         _check_times(table, p)
         return table
 
@@ -359,7 +355,7 @@ class RunDir:
     def robots(self) -> Track:
         """robots.csv as a Track: x_m, y_m, theta_rad, v_mps, omega_radps, tof_m, detected, each (T, N)."""
         p = self.path / "robots.csv"
-        table = read_csv(p, required=ROBOTS_COLUMNS)
+        table = read_csv(p, required=ROBOTS_REQUIRED)
         _check_times(table, p)
         _check_coordinates(table, p)
         try:
@@ -374,7 +370,7 @@ class RunDir:
         p = self.path / "messages.csv"
         if not p.is_file():
             return None
-        table = _time_alias(read_csv(p, required=MESSAGES_COLUMNS[1:], numeric=()), p)
+        table = _time_alias(read_csv(p, required=MESSAGES_REQUIRED, numeric=()), p)
         order = np.argsort(table["time_s"], kind="stable")
         return {k: v[order] for k, v in table.items()}
 
@@ -384,9 +380,9 @@ class RunDir:
         p = self.path / "beliefs.csv"
         if not p.is_file():
             return None
-        table = _time_alias(read_csv(p, required=BELIEFS_COLUMNS[1:]), p)
+        table = _time_alias(read_csv(p, required=BELIEFS_REQUIRED), p)
         _check_times(table, p)
         try:
-            return pivot(_group_vectors(table, keep=set(BELIEFS_COLUMNS)))
+            return pivot(_group_vectors(table, keep=set(BELIEFS_KEYS)))
         except UserError as exc:
             raise UserError(str(exc), source=str(p)) from None

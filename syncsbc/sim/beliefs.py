@@ -6,14 +6,8 @@ import io
 
 import numpy as np
 
+from ..core.columns import belief_columns
 from ..protocols.base import ProtocolView
-
-
-def belief_columns(classes: tuple[str, ...]) -> list[str]:
-    cols = ["time_s", "robot"]
-    for prefix in ("P", "I", "b", "s"):
-        cols += [f"{prefix}_{c}" for c in classes]
-    return cols + ["anomaly"]
 
 
 class BeliefLog:

@@ -10,11 +10,8 @@ from typing import Callable
 
 import numpy as np
 
-from ..measure.metrics import METRIC_NAMES
+from ..core.columns import METRIC_NAMES, METRICS_COLUMNS, ROBOTS_COLUMNS
 from ..scenario import Scenario, dump_scenario
-
-METRICS_COLUMNS = ("time_s", *METRIC_NAMES, "converged")
-ROBOTS_COLUMNS = ("time_s", "robot", "x_m", "y_m", "theta_rad", "v_mps", "omega_radps", "tof_m", "detected")
 
 
 @dataclass
