@@ -1,4 +1,5 @@
-"""Whole-simulation throughput: real-time factor of ``syncsbc.simulate`` (physics-only runs).
+"""Whole-simulation throughput: real-time factor of physics-only runs (``syncsbc.simulate`` runs the
+kernel alone for them; ``syncsbc.sim.kernel.Kernel`` is timed directly).
 
 Each case runs the kernel end to end (physics, batched sensing, control, metrics, recording) on a
 known controller, in an arena that keeps the 8-robot area per robot, and reports simulated seconds
@@ -21,7 +22,7 @@ import time
 import numpy as np
 
 import syncsbc
-from syncsbc.sim.kernel import Simulation
+from syncsbc.sim.kernel import Kernel
 
 CASES = [
     ("8 robots, dispersal", 8, "D1", 60.0),
@@ -43,7 +44,7 @@ def scenario(n: int, controller: str, duration_s: float):
 
 
 def time_kernel(sc) -> tuple[float, float]:
-    sim = Simulation(sc)
+    sim = Kernel(sc)
     w0, c0 = time.perf_counter(), time.process_time()
     sim.run()
     return time.perf_counter() - w0, time.process_time() - c0
@@ -51,7 +52,7 @@ def time_kernel(sc) -> tuple[float, float]:
 
 def time_world(sc) -> tuple[float, float]:
     """The bare world loop over the same simulated span: step + sensor reads at their rate."""
-    sim = Simulation(sc)
+    sim = Kernel(sc)
     dt = sc.physics.dt_s
     ticks = int(round(sc.duration_s / dt))
     period = 1.0 / sc.sensor.rate_hz

@@ -17,21 +17,25 @@ from .scenario import Scenario, load_scenario
 __version__ = "0.1.0"
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .sim.kernel import Simulation, simulate
+    from .pipeline.simulation import Simulation, simulate
     from .sim.result import RunResult
 
 
 def __getattr__(name: str):
-    # The kernel pulls in pymunk and simpy; import it only when asked for.
+    # The pipeline pulls in the kernel (pymunk, simpy) and the on-board part; import it only when asked for.
     if name in {"simulate", "Simulation"}:
-        from .sim import kernel
+        from .pipeline import simulation
 
-        return getattr(kernel, name)
+        return getattr(simulation, name)
     if name == "RunResult":
         from .sim.result import RunResult
 
         return RunResult
+    if name in {"RunDir", "sweep_frame"}:
+        from .report import frames
+
+        return getattr(frames, name)
     raise AttributeError(f"module 'syncsbc' has no attribute {name!r}")
 
 
-__all__ = ["Scenario", "load_scenario", "simulate", "Simulation", "RunResult", "__version__"]
+__all__ = ["Scenario", "load_scenario", "simulate", "Simulation", "RunResult", "RunDir", "sweep_frame", "__version__"]

@@ -12,6 +12,9 @@ Delta = max_i t_i^* - min_i t_i^*. A robot that never concludes is never dropped
 lower bound and ``delta_censored`` is True; with no robot concluded Delta is NaN. Delays are
 t - t_GT (positive: late). Messages (send times and kinds, optionally bytes) are counted in total
 and until convergence (the last t_i^*, or ``t_end`` when not all concluded). Pure numpy.
+
+:func:`belief_series` turns the belief log's rows into these step functions and :func:`sync_block`
+measures every behavior segment of a run (summary.json's ``sync``).
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ from dataclasses import asdict, dataclass
 from typing import Any, Iterable, Sequence
 
 import numpy as np
+
+from .summary import SyncBlock, SyncSegment
 
 
 def series_from_changes(
@@ -177,3 +182,62 @@ def sync_metrics(
         bytes_total=None if nbytes is None else int(nbytes.sum()),
         bytes_until_convergence=None if nbytes is None else int(nbytes[until].sum()),
     )
+
+
+def belief_series(rows: np.ndarray, n_robots: int, n_classes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(times (T,), b (N, T, M), s (N, T, M)): every robot's beliefs as step functions on one time grid,
+    from belief-log rows in beliefs.csv's column order (time_s, robot, P, I, b, s per class, anomaly),
+    sorted by time. The grid is every row's time; a robot's beliefs are empty before its first row."""
+    rows = np.asarray(rows, dtype=float).reshape(-1, 3 + 4 * n_classes)
+    m = n_classes
+    times = np.unique(rows[:, 0]) if len(rows) else np.zeros(0)
+    b = np.zeros((n_robots, len(times), m), dtype=bool)
+    s = np.zeros((n_robots, len(times), m), dtype=bool)
+    for r in range(n_robots):
+        mine = rows[rows[:, 1] == r]
+        if not len(mine):
+            continue
+        # index of each grid time's latest row of this robot (-1 before its first row)
+        k = np.searchsorted(mine[:, 0], times, side="right") - 1
+        ok = k >= 0
+        b[r, ok] = mine[k[ok], 2 + 2 * m : 2 + 3 * m] > 0.5
+        s[r, ok] = mine[k[ok], 2 + 3 * m : 2 + 4 * m] > 0.5
+    return times, b, s
+
+
+def sync_block(
+    times: np.ndarray,
+    b: np.ndarray,
+    s: np.ndarray,
+    segments: Sequence[Any],
+    classes: Sequence[str],
+    *,
+    message_times: np.ndarray,
+    message_kinds: Sequence[str],
+    message_bytes: np.ndarray,
+) -> SyncBlock:
+    """summary.json's ``sync`` block: :func:`sync_metrics` for every behavior segment (objects with
+    ``behavior``, ``start_s``, ``end_s`` and ``t_gt_s``, seconds), over the messages sent within it.
+
+    ``times``, ``b``, ``s``: the beliefs as from :func:`belief_series`; ``classes``: the class names in
+    belief-vector order. A segment without t_GT, of a behavior not among ``classes``, or of a run without
+    beliefs is unmeasured. ``message_*``: every broadcast (send time s, kind, size bytes) in send order.
+    """
+    n = b.shape[0]
+    index = {c: i for i, c in enumerate(classes)}
+    send_t = np.asarray(message_times, dtype=float)
+    kinds = list(message_kinds)
+    nbytes = np.asarray(message_bytes, dtype=np.int64)
+    blocks = []
+    for seg in segments:
+        if seg.t_gt_s is None or seg.behavior not in index or not len(times):
+            blocks.append(SyncSegment.unmeasured(seg.behavior, seg.start_s, n))
+            continue
+        in_seg = (send_t >= seg.start_s) & (send_t < seg.end_s)
+        metrics = sync_metrics(
+            times, b, s, seg.t_gt_s, index[seg.behavior], t_end=seg.end_s,
+            message_times=send_t[in_seg], message_kinds=[k for k, keep in zip(kinds, in_seg) if keep],
+            message_bytes=nbytes[in_seg],
+        )
+        blocks.append(SyncSegment.of(seg.behavior, seg.start_s, metrics))
+    return SyncBlock.of_segments(blocks)

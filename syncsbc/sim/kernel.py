@@ -1,13 +1,17 @@
-"""The simulation kernel: the only place that knows about time and wiring.
+"""The simulation kernel: physics, sensing and time.
 
-``Simulation`` owns a SimPy ``Environment`` and one process, the physics tick, which every
+``Kernel`` owns a SimPy ``Environment`` and one process, the physics tick, which every
 ``physics.dt_s`` seconds (1) samples swarm metrics and robot rows due at this tick, (2) computes in
 one vectorized call every sensor read that falls due before the next tick (the world only changes
 at ticks, so each read keeps its own timestamp and sees the current state), (3) runs each robot's
 control update due in that interval on the latest reading it had at that moment, and (4) applies
 the commands decided in the previous interval and steps the world. Commands therefore take effect
-at the first tick after the control update (a causal delay below one tick). Other components
-(the radio medium, on-board protocol stacks) schedule their own events on the same heap.
+at the first tick after the control update (a causal delay below one tick).
+
+The kernel knows nothing of classifiers, protocols or radio. Other components (the on-board pipeline
+of :mod:`syncsbc.pipeline`) attach from outside through three ports: they schedule their own events
+on ``env`` (before :meth:`Kernel.run` for events at time 0), receive every batch of sensor reads as a
+``tof_listeners`` entry, and stop robots by setting their entries of ``halted``.
 
 Random streams: ``placement``, ``actuation/i``, ``sensor_noise/i``, ``sensor_phase``,
 ``control_phase`` from one root seed (see :mod:`syncsbc.core.rng`).
@@ -36,8 +40,9 @@ from .world import World
 ProgressFn = Callable[[float, float], None]
 
 
-class Simulation:
-    """One run of a scenario. Build it, then call :meth:`run` once."""
+class Kernel:
+    """The physical part of one run of a scenario: world, sensors, controllers, ground truth. Build it,
+    attach components, then call :meth:`run` once."""
 
     def __init__(self, scenario: Scenario):
         self.scenario = sc = scenario
@@ -74,13 +79,9 @@ class Simulation:
         self._segment_step = 0
         #: Called as fn(robots, times_s, tof_m) for every batch of sensor reads (on-board pipelines hook here).
         self.tof_listeners: list[Callable[[np.ndarray, np.ndarray, np.ndarray], None]] = []
-        #: Classifier, protocol stacks and radio; None when the scenario runs no protocol (physics only).
-        self.onboard = None
-        if _runs_protocol(sc):
-            from .onboard import Onboard
-
-            self.onboard = Onboard(self)
-            self.tof_listeners.append(self.onboard.on_tof)
+        #: (N,) bool: robots whose motors are off (a crashed robot). Their commands are applied as zero from
+        #: the next tick on. Components write into this array; they do not replace it.
+        self.halted = np.zeros(n, dtype=bool)
 
     # ------------------------------------------------------------------ ground truth
 
@@ -181,9 +182,9 @@ class Simulation:
             self._sample(now)
             if now >= until_s - 1e-9:
                 return
-            if self.onboard is not None and self.onboard.down.any():
-                down = self.onboard.down
-                self.world.set_commands(np.where(down, 0.0, self.cmd_v), np.where(down, 0.0, self.cmd_w))
+            halted = self.halted
+            if halted.any():
+                self.world.set_commands(np.where(halted, 0.0, self.cmd_v), np.where(halted, 0.0, self.cmd_w))
             else:
                 self.world.set_commands(self.cmd_v, self.cmd_w)
             t1 = (k + 1) * dt
@@ -213,31 +214,15 @@ class Simulation:
         sc = self.scenario
         self.recorder.start_segment(0.0, 0, self.schedule)
         started = time.perf_counter()
-        if self.onboard is not None:
-            self.onboard.start()
         self.env.process(self._physics(sc.duration_s, progress))
         self.env.run(until=sc.duration_s + 1e-9)
         wall = time.perf_counter() - started
         self.recorder.end_segment(sc.duration_s, self._detector)
         if progress is not None:
             progress(sc.duration_s, sc.duration_s)
-        result = self.recorder.result(
+        return self.recorder.result(
             wall_time_s=wall, world=self.world, bands=self.bands, switches=self.schedule.switches
         )
-        if self.onboard is not None:
-            self.onboard.finish(result)
-        return result
 
 
-def _runs_protocol(scenario: Scenario) -> bool:
-    """Whether the scenario runs on-board protocol stacks (``protocol.stack`` other than 'none')."""
-    protocol = getattr(scenario, "protocol", None)
-    return protocol is not None and str(protocol.stack).lower() != "none"
-
-
-def simulate(scenario: Scenario, progress: ProgressFn | None = None) -> RunResult:
-    """Run ``scenario`` and return its :class:`RunResult` (write it with ``result.write(dir)``)."""
-    return Simulation(scenario).run(progress)
-
-
-__all__ = ["Simulation", "simulate"]
+__all__ = ["Kernel", "ProgressFn"]

@@ -1,0 +1,39 @@
+"""The on-board part's share of a run's result: its files and its summary blocks.
+
+Everything is computed in :mod:`syncsbc.measure` from plain data (the journal's columns, the belief
+log's rows, robots.csv's rows, the behavior segments); this module only gathers the inputs and puts
+the blocks into the summary, in the order summary.json lists them.
+"""
+
+from __future__ import annotations
+
+from ..measure.groups import group_series, groups_block
+from ..measure.messages import messages_block, sends
+from ..measure.summary import RobotFault
+from ..measure.sync import belief_series, sync_block
+from ..scenario import Scenario
+from ..sim.result import RunResult
+from .onboard import Onboard
+
+
+def add_onboard_results(result: RunResult, onboard: Onboard, scenario: Scenario) -> None:
+    """Add messages.csv, beliefs.csv and summary.json's ``protocol``, ``messages``, ``sync`` and
+    ``groups`` blocks (and ``robot_faults`` when a robot crashed or restarted) to ``result``."""
+    journal, log, classes = onboard.medium.journal, onboard.log, onboard.classes
+    n = onboard.n
+    result.extra_files["messages.csv"] = journal.write_csv
+    result.extra_files["beliefs.csv"] = log.to_csv(classes).encode("utf-8")
+    columns = journal.columns()
+    summary = result.summary
+    summary.protocol = scenario.protocol.stack
+    summary.messages = messages_block(columns, scenario.duration_s, n)
+    times, b, s = belief_series(log.array(), n, len(classes))
+    send_t, kinds, nbytes = sends(columns)
+    summary.sync = sync_block(
+        times, b, s, result.segments, classes, message_times=send_t, message_kinds=kinds, message_bytes=nbytes
+    )
+    radius = scenario.network.radius_m
+    g_times, g_counts = group_series(result.robots, n, radius)
+    summary.groups = groups_block(g_times, g_counts, radius, summary.sync.t_gt_s)
+    if log.events:
+        summary.robot_faults = [RobotFault(time_s=t, robot=r, event=e) for t, r, e in log.events]
