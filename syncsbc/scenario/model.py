@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from .base import Section, check_name
@@ -58,6 +60,16 @@ class Scenario(Section):
         for where, rate in (("metrics.rate_hz", self.metrics.rate_hz), ("output.robots_rate_hz", self.output.robots_rate_hz)):
             if rate > tick_hz * (1 + 1e-9):
                 raise ValueError(f"{where}: {rate:g} Hz is above the physics tick rate 1/physics.dt_s = {tick_hz:g} Hz")
+        # Files named by the scenario are read when the run starts (relative to the current directory):
+        # a missing one is refused here, naming its field, not minutes into a run.
+        model = self.classifier.model
+        if self.protocol.stack != "none" and model not in ("builtin", "oracle") and not Path(model).is_file():
+            raise ValueError(f"classifier.model: checkpoint {model!r} not found (a path from the current directory, "
+                             "'builtin' or 'oracle')")
+        bands = self.metrics.bands
+        if not bands.startswith("builtin") and not Path(bands).is_file():
+            raise ValueError(f"metrics.bands: bands file {bands!r} not found (a path from the current directory, "
+                             "'builtin' or 'builtin:NAME')")
         n = self.robots.count
         for i, ov in enumerate(self.behavior.overrides):
             bad = [r for r in ov.robots if not 0 <= r < n]
