@@ -166,7 +166,7 @@ def main() -> None:
             med.append(nm / tm)
             ratios.append((nm / tm) / (nb / tb))
             t0 = time.thread_time()
-            summary = summarize(journal, case.sim_s, case.n)
+            summary = summarize(journal.columns(), case.sim_s, case.n)
             summary_times.append(time.thread_time() - t0)
         rows = len(journal)
         summary_s = statistics.median(summary_times)

@@ -51,7 +51,7 @@ def test_csv_round_trip_keeps_bytes_and_summary(tmp_path):
     path = run.journal.write_csv(tmp_path / "messages.csv")
     back = MessageJournal.read_csv(path)
     assert back.write_csv(tmp_path / "again.csv").read_bytes() == path.read_bytes()
-    assert summarize(back, 8.0, 10) == summarize(run.journal, 8.0, 10)
+    assert summarize(back.columns(), 8.0, 10) == summarize(run.journal.columns(), 8.0, 10)
     assert len(back) == len(run.journal) == len(path.read_text().splitlines()) - 1
 
 
@@ -66,7 +66,7 @@ def test_summary_is_json_ready_and_split_by_kind():
     import json
 
     run = busy_run(5)
-    s = summarize(run.journal, 8.0, 10)
+    s = summarize(run.journal.columns(), 8.0, 10)
     json.dumps(s)
     assert set(s["by_kind"]) == {"beacon"}
     assert s["by_kind"]["beacon"]["delivered"] == s["delivered"]
@@ -77,17 +77,17 @@ def test_summary_is_json_ready_and_split_by_kind():
 
 
 def test_empty_journal_summary():
-    s = summarize(MessageJournal(), 10.0, 8)
+    s = summarize(MessageJournal().columns(), 10.0, 8)
     assert s["sent"] == s["copies"] == 0 and s["latency_s"] is None and s["delivery_ratio"] is None
 
 
 def test_rate_series_and_latencies_agree_with_the_summary():
     run = busy_run(6)
-    s = summarize(run.journal, 8.0, 10)
-    series = rate_series(run.journal, 8.0, bin_s=0.5)
+    s = summarize(run.journal.columns(), 8.0, 10)
+    series = rate_series(run.journal.columns(), 8.0, bin_s=0.5)
     assert series["sent"].sum() * 0.5 == s["sent"]
     assert series["delivered"].sum() * 0.5 == s["delivered"]
-    lat = delivery_latencies(run.journal)
+    lat = delivery_latencies(run.journal.columns())
     assert len(lat) == s["delivered"] and np.median(lat) == pytest.approx(s["latency_s"]["p50"])
 
 
@@ -112,11 +112,11 @@ def test_statistics_per_message_kind():
     journal.record(0.05, 1, a, (1, 2))
     journal.record(0.1, 2 + 1, b, (0,))  # dropped: loss
     journal.record(0.4, 1, c, (2,))
-    s = summarize(journal, 1.0, 3)
+    s = summarize(journal.columns(), 1.0, 3)
     assert list(s["by_kind"]) == ["gossip", "ibs"]
     g, i = s["by_kind"]["gossip"], s["by_kind"]["ibs"]
     assert (g["sent"], g["delivered"], g["bytes"]["sent"], g["dropped_total"]) == (2, 3, 20, 0)
     assert (i["sent"], i["delivered"], i["dropped"]["loss"]) == (1, 0, 1)
     assert i["latency_s"] is None and g["latency_s"]["max"] == pytest.approx(0.2)
-    assert delivery_latencies(journal, "gossip").tolist() == pytest.approx([0.05, 0.05, 0.2])
-    assert delivery_latencies(journal, "nothing").size == 0
+    assert delivery_latencies(journal.columns(), "gossip").tolist() == pytest.approx([0.05, 0.05, 0.2])
+    assert delivery_latencies(journal.columns(), "nothing").size == 0

@@ -196,7 +196,7 @@ def check_conservation(run: ScriptedRun, cfg: NetworkConfig, journal_rows=None) 
 
 def check_summary(run: ScriptedRun, duration_s: float, summary=None) -> list[str]:
     """The summary's counters equal totals recounted from the journal's rows."""
-    summary = summary if summary is not None else summarize(run.journal, duration_s, len(run.positions_at(0)))
+    summary = summary if summary is not None else summarize(run.journal.columns(), duration_s, len(run.positions_at(0)))
     r = rows(run)
     orig = [x for x in r if x[1] != "send" and not x[9]]
     lat = [x[7] for x in orig if x[1] == "deliver"]
@@ -440,7 +440,7 @@ def test_partition_checker_catches_a_partition_that_is_ignored():
 def test_summary_checker_catches_a_wrong_counter():
     cfg = NetworkConfig.model_validate({"loss": {"p": 0.3}})
     run = run_scripted(cfg, _line(), [(0.01 * k, k % 3) for k in range(20)], duration_s=1.0)
-    summary = summarize(run.journal, 1.0, 3)
+    summary = summarize(run.journal.columns(), 1.0, 3)
     assert check_summary(run, 1.0, summary) == []
     summary["dropped"] = {**summary["dropped"], "loss": summary["dropped"]["loss"] + 1}
     assert check_summary(run, 1.0, summary)

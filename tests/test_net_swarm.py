@@ -33,7 +33,7 @@ def circling(t):
 @pytest.mark.parametrize("scene", [GRID, circling], ids=["static", "moving"])
 def test_eight_robot_beacons_journal_and_summary_agree(scene, tmp_path):
     run = run_scripted(CFG, scene, duration_s=DURATION_S, periodic_hz=RATE_HZ, seed=2)
-    s = summarize(run.journal, DURATION_S, 8)
+    s = summarize(run.journal.columns(), DURATION_S, 8)
     rows = list(run.journal.rows())
     sends = [r for r in rows if r[1] == "send"]
     delivered = [r for r in rows if r[1] == "deliver"]
@@ -59,7 +59,7 @@ def test_eight_robot_beacons_journal_and_summary_agree(scene, tmp_path):
     assert s["latency_s"]["p99"] == pytest.approx(np.percentile(lat, 99))
     # messages.csv says the same.
     back = MessageJournal.read_csv(run.journal.write_csv(tmp_path / "messages.csv"))
-    assert summarize(back, DURATION_S, 8) == s
+    assert summarize(back.columns(), DURATION_S, 8) == s
 
 
 def test_the_moving_scene_really_changes_the_neighbourhoods():

@@ -1,7 +1,7 @@
 """Communication groups: how many pieces the swarm's radio graph falls into over time.
 
 At every robots.csv sample the robots within ``radius_m`` of each other are linked (the medium's
-range test, ``syncsbc.net.graph.radius_pairs``) and the connected components counted. One group
+range test: ``dx*dx + dy*dy <= r*r`` in float64) and the connected components counted. One group
 means every robot can reach every other over some multi-hop path; two or more means part of the
 swarm is out of range of the rest, so no message can cross between them (the paper's explanation
 for ESI's longer delays on aggregation: "groups whose communication radius does not overlap").
@@ -15,8 +15,7 @@ from typing import Any
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
-
-from ..net.graph import radius_pairs
+from scipy.spatial import cKDTree
 
 
 def group_count(positions: np.ndarray, radius_m: float) -> int:
@@ -24,7 +23,11 @@ def group_count(positions: np.ndarray, radius_m: float) -> int:
     n = len(positions)
     if n < 2:
         return n
-    pairs, _ = radius_pairs(positions, radius_m)
+    pos = np.asarray(positions, dtype=float)
+    # Candidates from a KD-tree with a hair of slack, then the exact float64 test the medium applies.
+    pairs = cKDTree(pos).query_pairs(radius_m * (1 + 1e-9) + 1e-12, output_type="ndarray").reshape(-1, 2)
+    d = pos[pairs[:, 0]] - pos[pairs[:, 1]]
+    pairs = pairs[d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] <= radius_m * radius_m]
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     return int(connected_components(graph, directed=False)[0])
 

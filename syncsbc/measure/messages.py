@@ -1,17 +1,24 @@
 """Message statistics from the journal: the ``messages`` block of ``summary.json``, rates and latencies.
 
-Everything is computed from ``MessageJournal.columns()``, so counts, bytes, drops and latencies come
-from the one record the medium wrote. "Copies" are the (message, receiver) pairs the medium decided
-on; each original copy is delivered or dropped for one reason. Duplicated copies are counted apart.
+Every function takes the journal's columns (``MessageJournal.columns()``: plain numpy arrays, one entry
+per event; event codes as in :mod:`syncsbc.core.message_events`), so counts, bytes, drops and latencies
+come from the one record the medium wrote. "Copies" are the (message, receiver) pairs the medium
+decided on; each original copy is delivered or dropped for one reason. Duplicated copies are counted
+apart.
+
+The columns used: ``t_s`` (event time, s), ``code``, ``bytes``, ``latency_s`` (s, NaN unless
+delivered), ``dup`` (bool), ``kind_code`` (index into ``kind_names``, a tuple of message kinds).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
-from ..net.journal import DELIVER, REASONS, SEND, MessageJournal
+from ..core.message_events import DELIVER, REASONS, SEND
+
+Columns = Mapping[str, Any]  #: a journal's columns (see the module docstring)
 
 QUANTILES = (50, 95, 99)
 
@@ -26,7 +33,7 @@ def _latency(values: np.ndarray) -> dict[str, float] | None:
     return out
 
 
-def _block(cols: dict[str, np.ndarray], sel: np.ndarray, duration_s: float, n_robots: int) -> dict[str, Any]:
+def _block(cols: Columns, sel: np.ndarray, duration_s: float, n_robots: int) -> dict[str, Any]:
     code, dup = cols["code"][sel], cols["dup"][sel]
     nbytes, latency = cols["bytes"][sel], cols["latency_s"][sel]
     sends = code == SEND
@@ -55,11 +62,10 @@ def _block(cols: dict[str, np.ndarray], sel: np.ndarray, duration_s: float, n_ro
     }
 
 
-def summarize(journal: MessageJournal, duration_s: float, n_robots: int) -> dict[str, Any]:
-    """The ``messages`` block of ``summary.json``: totals, drops by reason, bytes, rates (per robot per
-    second over ``duration_s``), delivery latency (p50, p95, p99, mean, max; seconds), and the same per
-    message kind under ``by_kind``."""
-    cols = journal.columns()
+def summarize(cols: Columns, duration_s: float, n_robots: int) -> dict[str, Any]:
+    """The ``messages`` block of ``summary.json`` from a journal's columns: totals, drops by reason,
+    bytes, rates (per robot per second over ``duration_s``), delivery latency (p50, p95, p99, mean, max;
+    seconds), and the same per message kind under ``by_kind``."""
     everything = np.ones(len(cols["code"]), dtype=bool)
     out = _block(cols, everything, duration_s, n_robots)
     names = cols["kind_names"]
@@ -70,11 +76,17 @@ def summarize(journal: MessageJournal, duration_s: float, n_robots: int) -> dict
     return out
 
 
-def rate_series(journal: MessageJournal, duration_s: float, bin_s: float = 1.0) -> dict[str, np.ndarray]:
+def sends(cols: Columns) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """Every broadcast in send order: (send times (M,) s, kinds, sizes (M,) bytes)."""
+    sel = cols["code"] == SEND
+    names = cols["kind_names"]
+    return cols["t_s"][sel], [names[k] for k in cols["kind_code"][sel].tolist()], cols["bytes"][sel]
+
+
+def rate_series(cols: Columns, duration_s: float, bin_s: float = 1.0) -> dict[str, np.ndarray]:
     """Messages per second over time, for plots: bin start times (s) and sent / delivered / dropped rates."""
     if bin_s <= 0:
         raise ValueError("bin_s must be positive")
-    cols = journal.columns()
     edges = np.arange(0.0, float(duration_s) + bin_s, bin_s)
     t, code, dup = cols["t_s"], cols["code"], cols["dup"]
 
@@ -89,9 +101,8 @@ def rate_series(journal: MessageJournal, duration_s: float, bin_s: float = 1.0) 
     }
 
 
-def delivery_latencies(journal: MessageJournal, kind: str | None = None) -> np.ndarray:
+def delivery_latencies(cols: Columns, kind: str | None = None) -> np.ndarray:
     """Latency of every original delivered copy (optionally of one message kind), seconds, in journal order."""
-    cols = journal.columns()
     sel = ~cols["dup"] & (cols["code"] == DELIVER)
     if kind is not None:
         names = cols["kind_names"]

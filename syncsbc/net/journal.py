@@ -28,13 +28,21 @@ from typing import Iterator
 import numpy as np
 
 from ..core.columns import MESSAGES_COLUMNS
-
-#: Why a copy may be dropped.
-REASONS = ("out_of_range", "loss", "partition", "blackout", "collision", "queue_full", "crashed", "occluded")
-#: Event codes: 0 send, 1 deliver, 2 + REASONS.index(reason) for a drop.
-SEND, DELIVER = 0, 1
-DROP = {reason: 2 + i for i, reason in enumerate(REASONS)}
-OUT_OF_RANGE, LOSS, PARTITION, BLACKOUT, COLLISION, QUEUE_FULL, CRASHED, OCCLUDED = (DROP[r] for r in REASONS)
+# The event codes and drop reasons, shared with the message statistics (syncsbc.measure.messages).
+from ..core.message_events import (
+    BLACKOUT,
+    COLLISION,
+    CRASHED,
+    DELIVER,
+    DROP,
+    LOSS,
+    OCCLUDED,
+    OUT_OF_RANGE,
+    PARTITION,
+    QUEUE_FULL,
+    REASONS,
+    SEND,
+)
 
 COLUMNS = MESSAGES_COLUMNS  #: the header of messages.csv (declared in syncsbc.core.columns)
 
