@@ -9,7 +9,7 @@ import pytest
 
 import syncsbc
 from syncsbc.cli import main
-from syncsbc.sim.kernel import Simulation
+from syncsbc.sim.kernel import Kernel
 from syncsbc.sim.result import METRICS_COLUMNS, ROBOTS_COLUMNS
 
 SHORT = ["duration_s=6", "robots.count=4"]
@@ -49,7 +49,7 @@ def test_same_seed_same_bytes_other_seed_differs(tmp_path):
 
 
 def test_sensor_stream_rate_and_phases():
-    sim = Simulation(_scenario("sensor.rate_hz=22"))
+    sim = Kernel(_scenario("sensor.rate_hz=22"))
     result = sim.run()
     firsts = []
     for t, d in result.tof:
@@ -73,7 +73,7 @@ def test_commands_take_effect_after_the_control_update():
             "behavior.schedule=[{controller: {v_f_mps: 0.1, omega_f_radps: 0.0, v_t_mps: 0.1, omega_t_radps: 0.0}}]",
         ],
     )
-    sim = Simulation(sc)
+    sim = Kernel(sc)
     first_control = float(sim.next_control_s[0])
     result = sim.run()
     t, x = result.robots[:, 0], result.robots[:, 2]
@@ -127,15 +127,15 @@ def test_cli_run_table(tmp_path, capsys):
 
 def test_fast_tick_path_equals_general_path():
     sc = _scenario("duration_s=10")
-    fast = Simulation(sc)
+    fast = Kernel(sc)
     assert fast._one_event_per_tick
-    slow = Simulation(sc)
+    slow = Kernel(sc)
     slow._one_event_per_tick = False
     assert np.array_equal(fast.run().robots, slow.run().robots)
 
 
 def test_sensor_faster_than_physics_keeps_every_sample():
-    sim = Simulation(_scenario("sensor.rate_hz=80", "control.rate_hz=60"))
+    sim = Kernel(_scenario("sensor.rate_hz=80", "control.rate_hz=60"))
     assert not sim._one_event_per_tick
     result = sim.run()
     for t, _ in result.tof:

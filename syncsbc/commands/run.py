@@ -56,7 +56,7 @@ def register(app: typer.Typer) -> None:
         """Simulate a scenario and write scenario.yaml, summary.json, metrics.csv, robots.csv, tof.npz."""
         from ..scenario import load_scenario
         from ..scenario.budget import check_budget
-        from ..sim.kernel import simulate
+        from ..pipeline.simulation import simulate
 
         scenario = load_scenario(file, overrides=set_, seed=seed)
         check_budget(scenario, str(file) if file is not None else "<defaults>")  # events and memory, before anything

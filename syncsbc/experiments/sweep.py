@@ -308,7 +308,7 @@ def run_spec(spec: RunSpec) -> dict[str, Any]:
     stop a sweep.
     """
     from ..scenario import Scenario
-    from ..sim.kernel import simulate
+    from ..pipeline.simulation import simulate
 
     started = time.perf_counter()
     try:
