@@ -9,6 +9,22 @@ for ESI, a step at which the robot does not hold the belief of the largest membe
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from .params import check, param
+
+
+@dataclass(frozen=True)
+class AnomalyParams:
+    """The anomaly counter (ESB, ESI)."""
+
+    up: float = param(2.0, "Counter increment per disagreement (authors: 2).", ge=0)
+    down: float = param(1.0, "Counter decrement per agreement (authors: 1).", ge=0)
+    half: float = param(10.0, "Count at which the likelihood is 0.5.", gt=0)
+
+    def __post_init__(self) -> None:
+        check(self)
+
 
 class AnomalyCounter:
     """``up``, ``down``: counter increments (>= 0); ``half``: count at likelihood 0.5 (> 0)."""

@@ -71,12 +71,13 @@ def _as_dict(config: Any) -> dict[str, Any]:
 
 
 def make_stack(config: Mapping[str, Any] | Any, robot_id: int, n_classes: int) -> Protocol:
-    """Build one robot's protocol from a config: ``{"stack": name, <parameters>..., "params": {...}}``.
+    """Build one robot's protocol from a config: ``{"stack": name, <component>: {...}, ..., "params": {...}}``.
 
     ``stack`` is a built-in name or ``module:Class`` (default ``esb``). Built-in stacks, and user
-    subclasses of ``Stack``, receive every other key as a parameter (see ``StackParams``) plus
-    ``params``; any other ``Protocol`` class receives ``params`` only. Unknown parameters raise
-    ``TypeError``; bad values ``ValueError``; unknown names ``LookupError``.
+    subclasses of ``Stack``, receive every other key as a component's parameters (``Stack.COMPONENTS``:
+    ``{"trigger": {"sigma": 0.0}}``) plus ``params``; any other ``Protocol`` class receives ``params``
+    only. A component the stack does not read, or an unknown parameter, raises ``TypeError``; bad
+    values ``ValueError``; unknown names ``LookupError``.
     """
     data = _as_dict(config)
     name = data.pop("stack", DEFAULT_STACK)

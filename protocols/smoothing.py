@@ -9,9 +9,26 @@ prediction (P then stays in the simplex).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from .params import check, param
+
 INITS = ("zero", "first")
+
+
+@dataclass(frozen=True)
+class SmoothingParams:
+    """The EWMA of classifier outputs (every built-in stack)."""
+
+    alpha_start: float = param(0.05, "EWMA alpha at the first prediction (authors: 0.05).", gt=0, le=1)
+    alpha_end: float = param(0.4, "EWMA alpha after the ramp; the constant alpha when ramp_steps is 0 (authors: 0.4).", gt=0, le=1)
+    ramp_steps: int = param(150, "Predictions over which alpha ramps linearly; 0 = constant alpha_end (authors: 150).", "predictions", ge=0)
+    init: str = param("zero", "EWMA start: 'zero' (authors) or 'first' (the first prediction).", choices=INITS)
+
+    def __post_init__(self) -> None:
+        check(self)
 
 
 class Ewma:
@@ -20,6 +37,10 @@ class Ewma:
     ``ramp_steps = 0`` means a constant ``alpha_end``. The update count is the number of predictions
     seen; it selects alpha for the next update.
     """
+
+    @classmethod
+    def from_params(cls, n_classes: int, p: SmoothingParams) -> "Ewma":
+        return cls(n_classes, p.alpha_start, p.alpha_end, p.ramp_steps, p.init)
 
     def __init__(
         self,

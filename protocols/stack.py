@@ -1,4 +1,4 @@
-"""What every built-in stack shares: parameters, EWMA, the neighbour table, belief bookkeeping.
+"""What every built-in stack shares: its components' parameters, EWMA, the neighbour table, belief bookkeeping.
 
 A stack is one robot's ``Protocol``. It smooths raw classifier outputs itself (``PredictionReady``
 carries p; the stack keeps P), learns its neighbours from what it hears, and runs its rules on
@@ -8,7 +8,6 @@ again, restarts the robot with a fresh state and a new restart count in its sequ
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any, Callable, ClassVar
 
@@ -17,112 +16,62 @@ import numpy as np
 from .base import Action, InternalBeliefChanged, Message, Protocol, ProtocolView, SetTimer, SyncBeliefChanged
 from .neighbours import NeighbourTable
 from .onehot import zero
-from .smoothing import INITS, Ewma
+from .params import Params, build, check, param
+from .smoothing import Ewma, SmoothingParams
 from .wire import SEQ_BOOT_SHIFT
 
 STEP = "step"  #: the consensus step timer (Stage 1 and the trigger run here)
 
 
 @dataclass(frozen=True)
-class StackParams:
-    """Every parameter of the built-in stacks, with the authors' values as defaults.
+class ConsensusParams:
+    """The consensus step and the neighbour table (every built-in stack)."""
 
-    Times are seconds of local time; probabilities are in [0, 1]; disagreements (rho, rho_off,
-    variance_*) are squared probability distances. Each stack reads the ones it uses.
-    """
-
-    step_s: float = 0.5  #: consensus step period
-    alpha_start: float = 0.05  #: EWMA alpha at the first prediction
-    alpha_end: float = 0.4  #: EWMA alpha after the ramp (the constant alpha when alpha_ramp_steps is 0)
-    alpha_ramp_steps: int = 150  #: predictions over which alpha ramps linearly; 0 = constant
-    ewma_init: str = "zero"  #: 'zero' (authors) or 'first' (P starts at the first prediction)
-    sigma: float = 0.02211  #: event-trigger threshold: fire when E_i >= sigma n_i; 0 = every step
-    min_interval_s: float = 0.0  #: minimum time between two triggers
-    neighbour_ttl_s: float = 3.0  #: a neighbour not heard for this long is forgotten
-    tau: float = 0.616  #: Sample-and-Hold on-threshold on max I
-    rho: float = 5.76  #: Sample-and-Hold on-threshold on n_i (at most)
-    hyst: int = 5  #: qualifying steps before a class turns on (all Stage-1 rules)
-    tau_off: float = 0.3  #: Sample-and-Hold: max I below this counts the class down
-    rho_off: float = 10.0  #: Sample-and-Hold: n_i above this counts the class down
-    avg_on: float = 0.6  #: Averaging: consensus value to qualify
-    avg_off: float = 0.4  #: Averaging: consensus value below which the class counts down
-    entropy_on: float = 0.5  #: Entropy fusion: support to qualify
-    entropy_off: float = 0.3  #: Entropy fusion: support below which the class counts down
-    variance_on: float = 0.5  #: Neighbor variance: own P to be a candidate
-    variance_off: float = 0.3  #: Neighbor variance: own P below which the class counts down
-    variance_max: float = 0.2  #: Neighbor variance: disagreement at most, to qualify
-    variance_off_max: float = 0.5  #: Neighbor variance: disagreement above which the class counts down
-    gossip_roll_s: float = 0.8  #: Boolean gossip epoch roll period
-    gossip_merge_s: float = 0.25  #: Boolean gossip: changes are rebroadcast at most this often
-    quiet_check_s: float = 0.4  #: period of the conclusion check (ESB and ESI)
-    esb_quiet_s: float = 3.0  #: ESB concludes once its gossip bits are unchanged this long
-    ibs_quiet_s: float = 2.0  #: ESI: merged view unchanged this long ...
-    ibs_stable_s: float = 1.0  #: ... then the local result stable this long
-    ibs_settle_s: float = 0.5  #: IBS: a claim commits no sooner than this after it was made
-    ibs_lease_s: float = 2.0  #: IBS: a token held unchanged this long may be taken over
-    ibs_forward_s: float = 0.25  #: IBS: news merged from a neighbour is forwarded after this (coalesced)
-    min_neighbours: int = 1  #: live neighbours needed to conclude (ESB, ESI)
-    anomaly_up: float = 2.0  #: anomaly counter increment per disagreement
-    anomaly_down: float = 1.0  #: anomaly counter decrement per agreement
-    anomaly_half: float = 10.0  #: anomaly count at which the likelihood is 0.5
+    step_s: float = param(0.5, "Consensus step period (authors: 0.5).", "s", gt=0)
+    neighbour_ttl_s: float = param(3.0, "A neighbour not heard for this long is forgotten.", "s", gt=0)
 
     def __post_init__(self) -> None:
-        positive = ("step_s", "neighbour_ttl_s", "gossip_roll_s", "gossip_merge_s", "quiet_check_s", "anomaly_half")
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be > 0")
-        nonneg = (
-            "sigma", "min_interval_s", "rho", "rho_off", "variance_max", "variance_off_max", "esb_quiet_s",
-            "ibs_quiet_s", "ibs_stable_s", "ibs_settle_s", "ibs_lease_s", "ibs_forward_s", "anomaly_up", "anomaly_down",
-        )
-        for name in nonneg:
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} must be >= 0")
-        for name in ("alpha_start", "alpha_end"):
-            if not 0 < getattr(self, name) <= 1:
-                raise ValueError(f"{name} must lie in (0, 1]")
-        if int(self.hyst) != self.hyst or self.hyst < 1:
-            raise ValueError("hyst must be an integer >= 1")
-        if int(self.alpha_ramp_steps) != self.alpha_ramp_steps or self.alpha_ramp_steps < 0:
-            raise ValueError("alpha_ramp_steps must be an integer >= 0")
-        if int(self.min_neighbours) != self.min_neighbours or self.min_neighbours < 0:
-            raise ValueError("min_neighbours must be an integer >= 0")
-        if self.ewma_init not in INITS:
-            raise ValueError(f"ewma_init must be one of {INITS}")
-
-    @classmethod
-    def names(cls) -> tuple[str, ...]:
-        return tuple(f.name for f in dataclasses.fields(cls))
-
-    @classmethod
-    def from_kwargs(cls, kwargs: dict[str, Any]) -> "StackParams":
-        """Build from keyword arguments; an unknown name is a TypeError that lists the valid ones."""
-        unknown = sorted(set(kwargs) - set(cls.names()))
-        if unknown:
-            raise TypeError(f"unknown protocol parameter(s) {', '.join(unknown)}; valid: {', '.join(cls.names())}")
-        return cls(**kwargs)
+        check(self)
 
 
 class Stack(Protocol):
     """Base of the built-in stacks. Subclasses define ``_init_components``, ``_timers``, the timer
-    handlers and ``_receive``; this class owns smoothing, the neighbour table, b and s."""
+    handlers and ``_receive``; this class owns smoothing, the neighbour table, b and s.
+
+    ``COMPONENTS`` names the parameter dataclass of every component the stack reads; the stack takes
+    one keyword argument per component (an instance, or a mapping of some of its fields), and
+    ``self.params.<component>`` holds it. Naming a component the stack does not read is a TypeError.
+    """
 
     name: ClassVar[str] = "stack"
+    COMPONENTS: ClassVar[dict[str, type]] = {"consensus": ConsensusParams, "smoothing": SmoothingParams}
 
-    def __init__(self, robot_id: int, n_classes: int, **params: Any):
+    def __init__(self, robot_id: int, n_classes: int, **components: Any):
         super().__init__(robot_id, n_classes)
         if self.n_classes < 2:
             raise ValueError("a stack needs at least 2 behavior classes")
-        self.params = StackParams.from_kwargs(params)
+        self.params = self.make_params(components)
         self._boot = -1
         self._reset(0.0)
+
+    @classmethod
+    def make_params(cls, components: dict[str, Any]) -> Params:
+        """The stack's parameters from component name -> instance or mapping (missing ones default).
+
+        Raises TypeError naming a component this stack does not read, or an unknown parameter."""
+        unread = sorted(set(components) - set(cls.COMPONENTS))
+        if unread:
+            raise TypeError(
+                f"stack {cls.name} does not read {', '.join(unread)}; it reads {', '.join(cls.COMPONENTS)}"
+            )
+        return Params({name: build(kind, components.get(name), name) for name, kind in cls.COMPONENTS.items()})
 
     # ----------------------------------------------------------------- lifecycle
 
     def _reset(self, now: float) -> None:
         p = self.params
-        self.ewma = Ewma(self.n_classes, p.alpha_start, p.alpha_end, p.alpha_ramp_steps, p.ewma_init)
-        self.table = NeighbourTable(p.neighbour_ttl_s)
+        self.ewma = Ewma.from_params(self.n_classes, p.smoothing)
+        self.table = NeighbourTable(p.consensus.neighbour_ttl_s)
         self.b = zero(self.n_classes)
         self.s = zero(self.n_classes)
         self._seq = 0
@@ -133,7 +82,7 @@ class Stack(Protocol):
 
     def _timers(self) -> list[tuple[str, float]]:
         """(name, period) of the periodic timers Started arms."""
-        return [(STEP, self.params.step_s)]
+        return [(STEP, self.params.consensus.step_s)]
 
     def _handlers(self) -> dict[str, Callable[[float], list[Action]]]:
         return {STEP: self._on_step}
@@ -170,7 +119,7 @@ class Stack(Protocol):
         return self._receive(now, message)
 
     def _on_step(self, now: float) -> list[Action]:
-        return [SetTimer(STEP, self.params.step_s)]
+        return [SetTimer(STEP, self.params.consensus.step_s)]
 
     def _receive(self, now: float, message: Message) -> list[Action]:
         return []

@@ -17,13 +17,13 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .anomaly import AnomalyCounter
+from .anomaly import AnomalyCounter, AnomalyParams
 from .base import Action, Broadcast, Message, SetTimer
 from .onehot import one_hot, which
 from .stage1 import SampleHold, held_state_only_at_triggers
 from .stack import STEP
-from .sync.gossip import BooleanGossip, GossipMessage
-from .sync.ibs import FREE, Ibs, IbsMessage, Lane, merge_lane
+from .sync.gossip import BooleanGossip, GossipMessage, GossipParams
+from .sync.ibs import FREE, Ibs, IbsMessage, IbsParams, Lane, merge_lane
 from .trigger import StateMessage
 from .wire import f32
 
@@ -94,12 +94,12 @@ def esb_sync_only_when_quiet(proto, now, before, after, event, actions) -> str |
     """s is set only at a quiet check, to the gossip bits, after they sat unchanged long enough."""
     if not _became_set(before, after):
         return None
-    p = proto.params
+    p = proto.params.gossip
     if not (_name(event) == "TimerFired" and event.name == GOSSIP_QUIET):
         return f"ESB set s on {_name(event)}"
     if tuple(after.s) != tuple(after.extra["bits"]):
         return "ESB set s to something other than its gossip bits"
-    if now - after.extra["bits_changed_s"] < p.esb_quiet_s - _EPS_S:
+    if now - after.extra["bits_changed_s"] < p.quiet_s - _EPS_S:
         return "ESB set s before its gossip bits were quiet long enough"
     if len(after.extra["live_at_check"]) < p.min_neighbours:
         return "ESB set s with too few live neighbours"
@@ -119,19 +119,20 @@ class ESB(SampleHold):
         esb_sync_only_when_quiet,
         sync_cleared_only_when_unsupported,
     )
+    COMPONENTS = {**SampleHold.COMPONENTS, "gossip": GossipParams, "anomaly": AnomalyParams}
 
     def _init_components(self, now: float) -> None:
         super()._init_components(now)
-        p = self.params
+        a = self.params.anomaly
         self.gossip = BooleanGossip(self.n_classes, now)
-        self.anomaly = AnomalyCounter(p.anomaly_up, p.anomaly_down, p.anomaly_half)
+        self.anomaly = AnomalyCounter(a.up, a.down, a.half)
         self._counted: dict[int, int] = {}
         self._merge_pending = False
         self.live_at_check: tuple[int, ...] = ()
 
     def _timers(self):
-        p = self.params
-        return [(STEP, p.step_s), (GOSSIP_ROLL, p.gossip_roll_s), (GOSSIP_QUIET, p.quiet_check_s)]
+        g = self.params.gossip
+        return [(STEP, self.params.consensus.step_s), (GOSSIP_ROLL, g.roll_s), (GOSSIP_QUIET, g.check_s)]
 
     def _handlers(self):
         return {STEP: self._on_step, GOSSIP_ROLL: self._on_roll, GOSSIP_MERGE: self._on_merge, GOSSIP_QUIET: self._on_quiet}
@@ -140,7 +141,7 @@ class ESB(SampleHold):
         if self._merge_pending or not self.gossip.dirty:
             return []
         self._merge_pending = True
-        return [SetTimer(GOSSIP_MERGE, self.params.gossip_merge_s)]
+        return [SetTimer(GOSSIP_MERGE, self.params.gossip.merge_s)]
 
     def _on_step(self, now: float) -> list[Action]:
         actions = super()._on_step(now)
@@ -149,7 +150,7 @@ class ESB(SampleHold):
 
     def _on_roll(self, now: float) -> list[Action]:
         self.gossip.roll(now, self.b)
-        return [SetTimer(GOSSIP_ROLL, self.params.gossip_roll_s), Broadcast(self.gossip.message(self.robot_id))]
+        return [SetTimer(GOSSIP_ROLL, self.params.gossip.roll_s), Broadcast(self.gossip.message(self.robot_id))]
 
     def _on_merge(self, now: float) -> list[Action]:
         self._merge_pending = False
@@ -159,13 +160,13 @@ class ESB(SampleHold):
         return [Broadcast(self.gossip.message(self.robot_id))]
 
     def _on_quiet(self, now: float) -> list[Action]:
-        p = self.params
-        actions: list[Action] = [SetTimer(GOSSIP_QUIET, p.quiet_check_s)]
+        p = self.params.gossip
+        actions: list[Action] = [SetTimer(GOSSIP_QUIET, p.check_s)]
         self.live_at_check = tuple(self.table.live(now))
         z = self.gossip.bits
         if (
             any(z)
-            and now - self.gossip.changed_s >= p.esb_quiet_s
+            and now - self.gossip.changed_s >= p.quiet_s
             and len(self.live_at_check) >= p.min_neighbours
         ):
             actions += self._set_s(z)
@@ -184,7 +185,7 @@ class ESB(SampleHold):
                 agreements=sum(1 for z, b in zip(bits, self.b) if z and b),
             )
         adopted, _ = self.gossip.receive(now, message.epoch, bits, self.b)
-        actions: list[Action] = [SetTimer(GOSSIP_ROLL, self.params.gossip_roll_s)] if adopted else []
+        actions: list[Action] = [SetTimer(GOSSIP_ROLL, self.params.gossip.roll_s)] if adopted else []
         return actions + self._schedule_merge()
 
     def _anomaly(self) -> float:
@@ -243,13 +244,13 @@ def esi_sync_only_when_concluded(proto, now, before, after, event, actions) -> s
     lane listing the robot and every live neighbour."""
     if not _became_set(before, after):
         return None
-    p = proto.params
+    p = proto.params.ibs
     if not (_name(event) == "TimerFired" and event.name == IBS_QUIET):
         return f"ESI set s on {_name(event)}"
     lanes = _lanes(after)
     if any(lane.owner != FREE for lane in lanes):
         return "ESI set s while a token was held"
-    if now - after.extra["view_changed_s"] < p.ibs_quiet_s + p.ibs_stable_s - _EPS_S:
+    if now - after.extra["view_changed_s"] < p.quiet_s + p.stable_s - _EPS_S:
         return "ESI set s before its quiet and stable windows passed"
     live = set(after.extra["live_at_check"])
     if len(live) < p.min_neighbours:
@@ -273,20 +274,20 @@ class ESI(SampleHold):
         esi_sync_only_when_concluded,
         sync_cleared_only_when_unsupported,
     )
+    COMPONENTS = {**SampleHold.COMPONENTS, "ibs": IbsParams, "anomaly": AnomalyParams}
 
     def _init_components(self, now: float) -> None:
         super()._init_components(now)
-        p = self.params
-        self.ibs = Ibs(self.robot_id, self.n_classes, p.ibs_settle_s, p.ibs_lease_s, now)
-        self.anomaly = AnomalyCounter(p.anomaly_up, p.anomaly_down, p.anomaly_half)
+        i, a = self.params.ibs, self.params.anomaly
+        self.ibs = Ibs(self.robot_id, self.n_classes, i.settle_s, i.lease_s, now)
+        self.anomaly = AnomalyCounter(a.up, a.down, a.half)
         self.result: int | None = None
         self.result_since: float | None = None
         self.live_at_check: tuple[int, ...] = ()
         self._forward_pending = False
 
     def _timers(self):
-        p = self.params
-        return [(STEP, p.step_s), (IBS_QUIET, p.quiet_check_s)]
+        return [(STEP, self.params.consensus.step_s), (IBS_QUIET, self.params.ibs.check_s)]
 
     def _handlers(self):
         return {STEP: self._on_step, IBS_QUIET: self._on_quiet, IBS_FORWARD: self._on_forward}
@@ -316,10 +317,10 @@ class ESI(SampleHold):
         return actions
 
     def _on_quiet(self, now: float) -> list[Action]:
-        p = self.params
-        actions: list[Action] = [SetTimer(IBS_QUIET, p.quiet_check_s)]
+        p = self.params.ibs
+        actions: list[Action] = [SetTimer(IBS_QUIET, p.check_s)]
         self.live_at_check = tuple(self.table.live(now))
-        if now - self.ibs.changed_s < p.ibs_quiet_s:
+        if now - self.ibs.changed_s < p.quiet_s:
             self.result, self.result_since = None, None
             return actions
         r = self.ibs.result(self.live_at_check)
@@ -327,7 +328,7 @@ class ESI(SampleHold):
             self.result, self.result_since = r, now
         if (
             r is not None
-            and now - self.result_since >= p.ibs_stable_s
+            and now - self.result_since >= p.stable_s
             and self.ibs.tokens_free()
             and len(self.live_at_check) >= p.min_neighbours
         ):
@@ -344,7 +345,7 @@ class ESI(SampleHold):
             return [Broadcast(self._message())]
         if self.ibs.dirty and not self._forward_pending:
             self._forward_pending = True
-            return [SetTimer(IBS_FORWARD, self.params.ibs_forward_s)]
+            return [SetTimer(IBS_FORWARD, self.params.ibs.forward_s)]
         return []
 
     def _anomaly(self) -> float:

@@ -13,12 +13,12 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .base import Action, Broadcast, Message, SetTimer
-from .belief.averaging import AverageMessage, AveragingBelief
-from .belief.entropy import EntropyFusionBelief, EntropyMessage
-from .belief.sample_hold import SampleHoldBelief
-from .belief.variance import NeighbourVarianceBelief, PredictionMessage
+from .belief.averaging import AverageMessage, AveragingBelief, AveragingParams
+from .belief.entropy import EntropyFusionBelief, EntropyMessage, EntropyParams
+from .belief.sample_hold import SampleHoldBelief, SampleHoldParams
+from .belief.variance import NeighbourVarianceBelief, PredictionMessage, VarianceParams
 from .stack import STEP, Stack
-from .trigger import EventTrigger, StateMessage
+from .trigger import EventTrigger, StateMessage, TriggerParams
 from .wire import f32
 
 
@@ -45,11 +45,12 @@ class SampleHold(Stack):
     ETC: ClassVar[bool] = False
     SYNCHRONIZES = False
     INVARIANTS = (held_state_only_at_triggers, no_sync_belief)
+    COMPONENTS = {**Stack.COMPONENTS, "trigger": TriggerParams, "belief": SampleHoldParams}
 
     def _init_components(self, now: float) -> None:
-        p = self.params
-        self.trigger = EventTrigger(p.sigma, p.min_interval_s)
-        self.rule = SampleHoldBelief(self.n_classes, p.tau, p.rho, p.hyst, p.tau_off, p.rho_off)
+        t, r = self.params.trigger, self.params.belief
+        self.trigger = EventTrigger(t.sigma, t.min_interval_s)
+        self.rule = SampleHoldBelief(self.n_classes, r.tau, r.rho, r.hyst, r.tau_off, r.rho_off)
         self.fired = False
         self.n_i = 0.0
         self.live: tuple[int, ...] = ()
@@ -59,7 +60,7 @@ class SampleHold(Stack):
 
         Sets ``fired`` (this step triggered), ``n_i`` (after the sample) and ``live``.
         """
-        actions: list[Action] = [SetTimer(STEP, self.params.step_s)]
+        actions: list[Action] = [SetTimer(STEP, self.params.consensus.step_s)]
         self.fired = False
         self.live = tuple(self.table.live(now))
         P = self.ewma.value
@@ -118,7 +119,7 @@ class _Periodic(Stack):
         return list(self.table.states(now).values())
 
     def _on_step(self, now: float) -> list[Action]:
-        actions: list[Action] = [SetTimer(STEP, self.params.step_s)]
+        actions: list[Action] = [SetTimer(STEP, self.params.consensus.step_s)]
         self.live = tuple(self.table.live(now))
         P = self.ewma.value
         if P is None:
@@ -143,10 +144,11 @@ class Averaging(_Periodic):
 
     name: ClassVar[str] = "averaging"
     MESSAGE = AverageMessage
+    COMPONENTS = {**Stack.COMPONENTS, "belief": AveragingParams}
 
     def _init_components(self, now: float) -> None:
-        p = self.params
-        self.rule = AveragingBelief(self.n_classes, p.avg_on, p.avg_off, p.hyst)
+        r = self.params.belief
+        self.rule = AveragingBelief(self.n_classes, r.on, r.off, r.hyst)
         self.live: tuple[int, ...] = ()
 
     def _payload(self, message: AverageMessage):
@@ -164,10 +166,11 @@ class EntropyFusion(_Periodic):
 
     name: ClassVar[str] = "entropy"
     MESSAGE = EntropyMessage
+    COMPONENTS = {**Stack.COMPONENTS, "belief": EntropyParams}
 
     def _init_components(self, now: float) -> None:
-        p = self.params
-        self.rule = EntropyFusionBelief(self.n_classes, p.entropy_on, p.entropy_off, p.hyst)
+        r = self.params.belief
+        self.rule = EntropyFusionBelief(self.n_classes, r.on, r.off, r.hyst)
         self._choice = (0, 0.0)
         self.live: tuple[int, ...] = ()
 
@@ -198,12 +201,11 @@ class NeighbourVariance(_Periodic):
 
     name: ClassVar[str] = "variance"
     MESSAGE = PredictionMessage
+    COMPONENTS = {**Stack.COMPONENTS, "belief": VarianceParams}
 
     def _init_components(self, now: float) -> None:
-        p = self.params
-        self.rule = NeighbourVarianceBelief(
-            self.n_classes, p.variance_on, p.variance_off, p.variance_max, p.variance_off_max, p.hyst
-        )
+        r = self.params.belief
+        self.rule = NeighbourVarianceBelief(self.n_classes, r.on, r.off, r.max_d, r.off_d, r.hyst)
         self._shared = np.zeros(self.n_classes)
         self.live: tuple[int, ...] = ()
 

@@ -23,7 +23,19 @@ from typing import ClassVar
 import numpy as np
 
 from .base import Message
+from .params import check, param
 from .wire import F32_BYTES, SEQ_BYTES
+
+
+@dataclass(frozen=True)
+class TriggerParams:
+    """The event trigger (Sample-and-Hold and the stacks built on it)."""
+
+    sigma: float = param(0.02211, "Sample and send when E_i >= sigma n_i; 0 = every step (authors: 0.02211).", ge=0)
+    min_interval_s: float = param(0.0, "Minimum time between two triggers.", "s", ge=0)
+
+    def __post_init__(self) -> None:
+        check(self)
 
 
 def trigger_fires(E: float, n: float, sigma: float, *, has_neighbours: bool) -> bool:

@@ -99,7 +99,10 @@ def test_anomaly_rises_for_the_robot_that_disagrees(cls):
 
 @pytest.mark.parametrize("name", sorted(STACKS))
 def test_restart_reports_lost_beliefs_and_starts_fresh(name):
-    robot = make_stack({"stack": name, "hyst": 1, "ewma_init": "first", "esb_quiet_s": 0.0, "min_neighbours": 0}, 0, M)
+    quick = {"gossip": {"quiet_s": 0.0, "min_neighbours": 0}, "ibs": {"min_neighbours": 0}}
+    reads = STACKS[name].COMPONENTS
+    config = {"stack": name, "belief": {"hyst": 1}, "smoothing": {"init": "first"}}
+    robot = make_stack({**config, **{c: v for c, v in quick.items() if c in reads}}, 0, M)
     robot.handle(0.0, Started())
     robot.handle(0.1, PredictionReady(np.array([0.9, 0.05, 0.05])))
     robot.handle(0.5, TimerFired("step"))
@@ -113,18 +116,24 @@ def test_restart_reports_lost_beliefs_and_starts_fresh(name):
 
 
 def test_make_stack_from_dicts_configs_and_references(tmp_path, monkeypatch):
-    from syncsbc.scenario.protocol import ProtocolConfig
+    from syncsbc.scenario import scenario_from_dict
 
-    esi = make_stack({"stack": "ESI", "sigma": 0.0}, 2, M)
-    assert isinstance(esi, ESI) and esi.robot_id == 2 and esi.params.sigma == 0.0
-    assert isinstance(make_stack(ProtocolConfig(stack="pure-sh", hyst=2), 0, M), PureSH)
+    esi = make_stack({"stack": "ESI", "trigger": {"sigma": 0.0}}, 2, M)
+    assert isinstance(esi, ESI) and esi.robot_id == 2 and esi.params.trigger.sigma == 0.0
+    section = scenario_from_dict({"protocol": {"stack": "pure-sh", "belief": {"hyst": 2}}}).protocol
+    pure = make_stack(section, 0, M)
+    assert isinstance(pure, PureSH) and pure.params.belief.hyst == 2
     assert isinstance(make_stack({}, 0, M), ESB)
-    with pytest.raises(TypeError, match="sgma"):
-        make_stack({"stack": "esb", "sgma": 1}, 0, M)
+    with pytest.raises(TypeError, match="trigger.sgma"):
+        make_stack({"stack": "esb", "trigger": {"sgma": 1}}, 0, M)
+    with pytest.raises(TypeError, match="stack esb does not read ibs"):
+        make_stack({"stack": "esb", "ibs": {"quiet_s": 1.0}}, 0, M)
+    with pytest.raises(TypeError, match="does not read sigma"):  # parameters sit in their component
+        make_stack({"stack": "esb", "sigma": 0.0}, 0, M)
     with pytest.raises(LookupError):
         make_stack({"stack": "nope"}, 0, M)
-    with pytest.raises(ValueError):
-        make_stack({"stack": "esb", "hyst": 0}, 0, M)
+    with pytest.raises(ValueError, match="hyst must be >= 1"):
+        make_stack({"stack": "esb", "belief": {"hyst": 0}}, 0, M)
     (tmp_path / "my_protocols.py").write_text(
         "from syncsbc.protocols import ESB, Protocol, ProtocolView\n"
         "import numpy as np\n"
@@ -140,8 +149,10 @@ def test_make_stack_from_dicts_configs_and_references(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(tmp_path))
     quiet = make_stack({"stack": "my_protocols:Quiet", "params": {"level": 0.5}}, 1, M)
     assert quiet.view().anomaly == 0.5
-    slow = make_stack({"stack": "my_protocols:SlowESB", "esb_quiet_s": 5.0}, 1, M)
-    assert isinstance(slow, Stack) and slow.params.esb_quiet_s == 5.0
+    slow = make_stack({"stack": "my_protocols:SlowESB", "gossip": {"quiet_s": 5.0}}, 1, M)
+    assert isinstance(slow, Stack) and slow.params.gossip.quiet_s == 5.0
+    also = make_stack({"stack": "my_protocols:SlowESB", "params": {"gossip": {"quiet_s": 4.0}}}, 1, M)
+    assert also.params.gossip.quiet_s == 4.0
 
 
 def test_harness_docstring_example_runs():

@@ -36,7 +36,7 @@ def test_rule_is_monotone_in_sigma(E, n, s1, s2, known):
 
 
 def test_exact_agreement_fires_only_on_a_change():
-    robot = EtcSampleHold(0, M, sigma=0.5, ewma_init="first")
+    robot = EtcSampleHold(0, M, trigger={"sigma": 0.5}, smoothing={"init": "first"})
     p = np.array([0.5, 0.25, 0.25])  # P = p, exact in float32, so the neighbour's copy equals I exactly
     robot.handle(0.0, Started())
     robot.handle(0.1, PredictionReady(p))
@@ -50,7 +50,7 @@ def test_exact_agreement_fires_only_on_a_change():
 
 
 def test_a_lone_robot_fires_every_step_within_the_minimum_interval():
-    robot = EtcSampleHold(0, M, sigma=0.5, min_interval_s=0.9)
+    robot = EtcSampleHold(0, M, trigger={"sigma": 0.5, "min_interval_s": 0.9})
     robot.handle(0.0, Started())
     robot.handle(0.1, PredictionReady(np.array([0.5, 0.25, 0.25])))
     fired = []
@@ -96,7 +96,7 @@ def drive(robot, schedule, on_step):
 
 @given(st.lists(ops, max_size=50), sigmas, st.sampled_from([0.0, 0.0, 0.6, 1.5]))
 def test_trigger_fires_iff_rule_and_held_state_changes_only_then(schedule, sigma, min_interval):
-    robot = EtcSampleHold(0, M, sigma=sigma, min_interval_s=min_interval, neighbour_ttl_s=1e6)
+    robot = EtcSampleHold(0, M, trigger={"sigma": sigma, "min_interval_s": min_interval}, consensus={"neighbour_ttl_s": 1e6})
     state = {"last": None}
 
     def on_step(now, before, after, actions, heard):
@@ -128,7 +128,7 @@ def test_trigger_fires_iff_rule_and_held_state_changes_only_then(schedule, sigma
 
 @given(st.lists(ops, max_size=40))
 def test_sigma_zero_triggers_at_every_step(schedule):
-    robot = EtcSampleHold(0, M, sigma=0.0)
+    robot = EtcSampleHold(0, M, trigger={"sigma": 0.0})
 
     def on_step(now, before, after, actions, heard):
         assert after.extra["fired"] == before.extra["has_prediction"]
@@ -138,7 +138,7 @@ def test_sigma_zero_triggers_at_every_step(schedule):
 
 @given(st.lists(ops, max_size=40), st.floats(0.0, 2.0), st.floats(0.0, 1.0))
 def test_from_one_state_a_trigger_at_sigma_also_fires_at_smaller_sigma(schedule, sigma, shrink):
-    robot = drive(EtcSampleHold(0, M, sigma=sigma, neighbour_ttl_s=1e6), schedule, lambda *a: None)
+    robot = drive(EtcSampleHold(0, M, trigger={"sigma": sigma}, consensus={"neighbour_ttl_s": 1e6}), schedule, lambda *a: None)
     smaller = copy.deepcopy(robot)
     smaller.trigger.sigma = sigma * shrink
     now = 1e3

@@ -17,7 +17,7 @@ BASE = ROOT / "scenarios" / "examples" / "dispersal-d1.yaml"
 # D1 converges (t_GT about 9.3 s under the shipped bands, established 5 s later) and, with a 40-sample
 # window, beliefs form within 16 s.
 TINY = (f"name: tiny\nscenario: {BASE}\n"
-        "set: {classifier.model: oracle, classifier.window: 40, classifier.stride: 10, protocol.alpha_ramp_steps: 0,"
+        "set: {classifier.model: oracle, classifier.window: 40, classifier.stride: 10, protocol.smoothing.ramp_steps: 0,"
         " duration_s: 16}\nstrategies: [sample_hold]\ntrials: 3\n")
 
 
@@ -59,8 +59,9 @@ def test_tiny_study_writes_a_loadable_override_and_a_rerun_continues(tmp_path, c
     scenario_file.write_text(f"include: [tune/best-sample_hold.yaml]\nprotocol: {{stack: esb}}\n")
     scenario = load_scenario(scenario_file)
     assert scenario.protocol.stack == "esb"  # the including file wins
-    for name, value in summary["best_params"].items():
-        assert getattr(scenario.protocol, name) == value
+    for name, value in summary["best_params"].items():  # component.parameter, as under protocol:
+        component, _, parameter = name.partition(".")
+        assert getattr(getattr(scenario.protocol, component), parameter) == value
 
     code, _, err = tune([path, "--out", out, "--trials", "4"], capsys)
     assert code == 0, err
@@ -86,10 +87,12 @@ def test_bad_storage_url_exits_2_and_writes_nothing(tmp_path, capsys, url, fragm
 
 
 @pytest.mark.parametrize("extra, fragment", [
-    ("space: {sample_hold: {taux: [0.1, 0.2]}}\n", "space.sample_hold.taux: not a protocol parameter"),
-    ("space: {sample_hold: {tau: [0.9, 0.1]}}\n", "low <= high"),
-    ("space: {sample_hold: {alpha_end: [0.1, 2.0]}}\n", "space.sample_hold.alpha_end = 2.0"),
-    ("space: {averaging: {avg_on: [0.5, 0.9]}}\n", "not among the strategies"),
+    ("space: {sample_hold: {belief.taux: [0.1, 0.2]}}\n", "space.sample_hold.belief.taux: not a parameter of stack sample_hold"),
+    ("space: {sample_hold: {tau: [0.1, 0.2]}}\n", "valid: consensus.step_s"),
+    ("space: {sample_hold: {gossip.quiet_s: [0.1, 0.2]}}\n", "not a parameter of stack sample_hold"),
+    ("space: {sample_hold: {belief.tau: [0.9, 0.1]}}\n", "low <= high"),
+    ("space: {sample_hold: {smoothing.alpha_end: [0.1, 2.0]}}\n", "space.sample_hold.smoothing.alpha_end = 2.0"),
+    ("space: {averaging: {belief.on: [0.5, 0.9]}}\n", "not among the strategies"),
 ])
 def test_bad_tune_files_are_user_errors(tmp_path, extra, fragment):
     path = tmp_path / "t.yaml"
@@ -104,8 +107,11 @@ def test_tune_file_may_not_set_what_it_tunes(tmp_path):
     path.write_text(TINY.replace("duration_s: 16}", "duration_s: 16, protocol.stack: esb}"))
     with pytest.raises(UserError, match="protocol.stack: chosen by 'strategies'"):
         load_tune(path)
-    path.write_text(TINY.replace("duration_s: 16}", "duration_s: 16, protocol.tau: 0.5}"))
-    with pytest.raises(UserError, match="protocol.tau: tuned"):
+    path.write_text(TINY.replace("duration_s: 16}", "duration_s: 16, protocol.belief.tau: 0.5}"))
+    with pytest.raises(UserError, match="protocol.belief.tau: tuned"):
+        load_tune(path)
+    path.write_text(TINY.replace("duration_s: 16}", "duration_s: 16, protocol.belief: {tau: 0.5}}"))
+    with pytest.raises(UserError, match="protocol.belief.tau: tuned"):
         load_tune(path)
     path.write_text(TINY)
     with pytest.raises(UserError, match="unknown strategy 'nope'"):

@@ -19,8 +19,22 @@ from typing import ClassVar, Iterable
 import numpy as np
 
 from ..base import Message
+from ..params import check, param
 from ..wire import F32_BYTES, SEQ_BYTES
 from .hysteresis import HysteresisCounter
+from .sample_hold import HYST_DOC
+
+
+@dataclass(frozen=True)
+class AveragingParams:
+    """The Averaging belief rule."""
+
+    on: float = param(0.6, "Consensus value to count up.", "probability")
+    off: float = param(0.4, "Consensus value below which to count down.", "probability")
+    hyst: int = param(5, HYST_DOC, "steps", ge=1)
+
+    def __post_init__(self) -> None:
+        check(self)
 
 
 @dataclass(frozen=True)

@@ -19,8 +19,22 @@ from typing import ClassVar, Iterable
 import numpy as np
 
 from ..base import Message
+from ..params import check, param
 from ..wire import CLASS_BYTES, F32_BYTES, SEQ_BYTES
 from .hysteresis import HysteresisCounter
+from .sample_hold import HYST_DOC
+
+
+@dataclass(frozen=True)
+class EntropyParams:
+    """The entropy-fusion belief rule."""
+
+    on: float = param(0.5, "Certainty-weighted support to count up, in [0, 1].")
+    off: float = param(0.3, "Support below which to count down, in [0, 1].")
+    hyst: int = param(5, HYST_DOC, "steps", ge=1)
+
+    def __post_init__(self) -> None:
+        check(self)
 
 
 @dataclass(frozen=True)

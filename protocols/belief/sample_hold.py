@@ -8,9 +8,28 @@ rho, rho_off are in units of squared probability distance summed over neighbours
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from ..params import check, param
 from .hysteresis import HysteresisCounter
+
+HYST_DOC = "Qualifying steps before a class turns on (authors: 5)."
+
+
+@dataclass(frozen=True)
+class SampleHoldParams:
+    """The Sample-and-Hold belief rule (sample_hold, pure_sh, esb, esi)."""
+
+    tau: float = param(0.616, "Max I_i must reach this to count up (authors: 0.616).", "probability")
+    rho: float = param(5.76, "n_i must be at most this to count up (authors: 5.76).", "squared probability", ge=0)
+    hyst: int = param(5, HYST_DOC, "steps", ge=1)
+    tau_off: float = param(0.3, "Max I_i below this counts down (authors: 0.3).", "probability")
+    rho_off: float = param(10.0, "n_i above this counts down (authors: 10).", "squared probability", ge=0)
+
+    def __post_init__(self) -> None:
+        check(self)
 
 
 def verdict(I: np.ndarray, n_i: float, tau: float, rho: float, tau_off: float, rho_off: float) -> tuple[int, bool, bool]:

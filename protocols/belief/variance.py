@@ -19,8 +19,24 @@ from typing import ClassVar, Iterable
 import numpy as np
 
 from ..base import Message
+from ..params import check, param
 from ..wire import F32_BYTES, SEQ_BYTES
 from .hysteresis import HysteresisCounter
+from .sample_hold import HYST_DOC
+
+
+@dataclass(frozen=True)
+class VarianceParams:
+    """The neighbor-variance belief rule."""
+
+    on: float = param(0.5, "Own P to be a candidate class.", "probability")
+    off: float = param(0.3, "Own P below which to count down.", "probability")
+    max_d: float = param(0.2, "Disagreement at most this to count up.", "squared probability", ge=0)
+    off_d: float = param(0.5, "Disagreement above this counts down.", "squared probability", ge=0)
+    hyst: int = param(5, HYST_DOC, "steps", ge=1)
+
+    def __post_init__(self) -> None:
+        check(self)
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from typing import ClassVar
 
 from ..base import Message
 from ..onehot import zero
+from ..params import check, param
 from ..wire import EPOCH_BYTES, bits_bytes
 
 
@@ -28,6 +29,20 @@ class GossipMessage(Message):
 
     def size_bytes(self) -> int:
         return self.HEADER_BYTES + EPOCH_BYTES + bits_bytes(len(self.bits))
+
+
+@dataclass(frozen=True)
+class GossipParams:
+    """Boolean gossip and ESB's conclusion rule."""
+
+    roll_s: float = param(0.8, "Epoch roll period (authors: 0.8).", "s", gt=0)
+    merge_s: float = param(0.25, "Changes are rebroadcast at most this often (authors' merge: 0.25).", "s", gt=0)
+    quiet_s: float = param(3.0, "ESB concludes once its gossip bits are unchanged this long (authors: 3).", "s", ge=0)
+    check_s: float = param(0.4, "Conclusion check period (authors: 0.4).", "s", gt=0)
+    min_neighbours: int = param(1, "Live neighbours needed to conclude.", "robots", ge=0)
+
+    def __post_init__(self) -> None:
+        check(self)
 
 
 def _and(*vectors: tuple[bool, ...]) -> tuple[bool, ...]:

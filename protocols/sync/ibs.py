@@ -24,10 +24,27 @@ from dataclasses import dataclass
 from typing import ClassVar, Iterable
 
 from ..base import Message
+from ..params import check, param
 from ..wire import EPOCH_BYTES, F32_BYTES, ID_BYTES, SEQ_BYTES
 
 FREE = -1  #: owner value of a free token (sent as 0; robot ids are sent as id + 1)
 COUNT_BYTES = 2  #: member count per lane, u16
+
+
+@dataclass(frozen=True)
+class IbsParams:
+    """The Integrated Belief Synchronizer and ESI's conclusion rule."""
+
+    quiet_s: float = param(2.0, "ESI: merged view unchanged this long (authors: 2) ...", "s", ge=0)
+    stable_s: float = param(1.0, "... then its local result stable this long (authors: 1).", "s", ge=0)
+    settle_s: float = param(0.5, "A claim commits no sooner than this after it was made.", "s", ge=0)
+    lease_s: float = param(2.0, "A token held unchanged this long may be taken over.", "s", ge=0)
+    forward_s: float = param(0.25, "News merged from a neighbour is forwarded after this (coalesced).", "s", ge=0)
+    check_s: float = param(0.4, "Conclusion check period (authors: 0.4).", "s", gt=0)
+    min_neighbours: int = param(1, "Live neighbours needed to conclude.", "robots", ge=0)
+
+    def __post_init__(self) -> None:
+        check(self)
 
 
 @dataclass(frozen=True, order=False)

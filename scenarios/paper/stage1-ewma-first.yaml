@@ -1,5 +1,5 @@
 # Diagnostic for the Stage-1 claim: stage1.yaml with one change, the EWMA P starts at the first
-# prediction (protocol.ewma_init: first) instead of at zero (the authors' choice). With P at zero the
+# prediction (protocol.smoothing.init: first) instead of at zero (the authors' choice). With P at zero the
 # thresholds on P's magnitude (Sample-and-Hold's tau, Averaging's avg_on) wait out the ramp of alpha
 # from 0.05, while entropy fusion normalises P and does not; started at the first prediction, every
 # strategy faces the same P.
@@ -10,7 +10,7 @@ set:
   network.radius_m: 0.8
   robots.placement: {kind: random}
   output.tof_stream: false
-  protocol.ewma_init: first
+  protocol.smoothing.init: first
 grid:
   protocol.stack: [sample_hold, averaging, entropy, variance]
   behavior.schedule.0.controller: [C1, A1, D1]

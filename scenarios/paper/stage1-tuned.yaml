@@ -16,10 +16,11 @@ set:
   output.tof_stream: false
 grid:
   protocol:
-    - {hyst: 1, rho: 4.263542984296643, sigma: 0.05701089780753891, stack: sample_hold, tau: 0.3434784191331657}
-    - {avg_on: 0.4190794792240708, hyst: 1, stack: averaging}
-    - {entropy_on: 0.3222517062507915, hyst: 1, stack: entropy}
-    - {hyst: 1, stack: variance, variance_max: 0.49184995853974267, variance_on: 0.3218958691252479}
+    - {stack: sample_hold, belief: {hyst: 1, rho: 4.263542984296643, tau: 0.3434784191331657},
+       trigger: {sigma: 0.05701089780753891}}
+    - {stack: averaging, belief: {hyst: 1, on: 0.4190794792240708}}
+    - {stack: entropy, belief: {hyst: 1, on: 0.3222517062507915}}
+    - {stack: variance, belief: {hyst: 1, max_d: 0.49184995853974267, on: 0.3218958691252479}}
   behavior.schedule.0.controller: [C1, A1, D1]
 seeds: 3
 metrics: [t_gt_s, sync.swarm_formation_delay_s, sync.false_positives, sync.concluded]

@@ -37,14 +37,15 @@ from .sweep import RunSet, RunSpec, code_version, expand, format_override, read_
 
 STAGE1 = ("sample_hold", "averaging", "entropy", "variance")
 
-#: Default search spaces: parameter -> (low, high). Off-thresholds stay at their defaults, which lie below
-#: every on-threshold here, so a sampled rule always counts up above where it counts down.
-_SAMPLE_HOLD = {"tau": (0.34, 0.95), "rho": (0.0, 10.0), "hyst": (1, 10), "sigma": (0.0, 0.1)}
+#: Default search spaces: component.parameter (as under ``protocol:``) -> (low, high). Off-thresholds stay at
+#: their defaults, which lie below every on-threshold here, so a sampled rule always counts up above where it
+#: counts down.
+_SAMPLE_HOLD = {"belief.tau": (0.34, 0.95), "belief.rho": (0.0, 10.0), "belief.hyst": (1, 10), "trigger.sigma": (0.0, 0.1)}
 DEFAULT_SPACES: dict[str, dict[str, tuple[float, float]]] = {
     "sample_hold": _SAMPLE_HOLD,
-    "averaging": {"avg_on": (0.41, 0.95), "hyst": (1, 10)},
-    "entropy": {"entropy_on": (0.31, 0.95), "hyst": (1, 10)},
-    "variance": {"variance_on": (0.31, 0.95), "variance_max": (0.01, 0.5), "hyst": (1, 10)},
+    "averaging": {"belief.on": (0.41, 0.95), "belief.hyst": (1, 10)},
+    "entropy": {"belief.on": (0.31, 0.95), "belief.hyst": (1, 10)},
+    "variance": {"belief.on": (0.31, 0.95), "belief.max_d": (0.01, 0.5), "belief.hyst": (1, 10)},
     # Stage 1 of these stacks is Sample-and-Hold
     "pure_sh": _SAMPLE_HOLD, "esb": _SAMPLE_HOLD, "esi": _SAMPLE_HOLD,
 }
@@ -61,7 +62,7 @@ class TuneFile(RunSet):
     miss_penalty_s: float = Field(10.0, ge=0, description="Cost on top of (t_end - t_GT) for a robot that never forms the belief, s.")
     space: dict[str, dict[str, Any]] = Field(
         default_factory=dict,
-        description="Per strategy, parameter -> [low, high] or {low, high, log}; replaces that strategy's default space.",
+        description="Per strategy, component.parameter (belief.tau) -> [low, high] or {low, high, log}; replaces that strategy's default space.",
     )
     sampler_seed: int = Field(0, ge=0, description="Seed of the TPE sampler.")
 
@@ -107,17 +108,29 @@ class Param:
         return trial.suggest_float(self.name, float(self.low), float(self.high), log=self.log)
 
 
-def parse_space(strategy: str, entries: dict[str, Any], source: str) -> list[Param]:
-    """Params from ``{name: [low, high] | {low, high, log}}``; int or float as the protocol field is."""
-    from ..scenario.protocol import ProtocolConfig
-    from syncsbc.protocols.stack import StackParams
+def tunable(strategy: str) -> dict[str, type]:
+    """``component.parameter`` -> its type (int, float, str), for every parameter stack ``strategy`` reads."""
+    import dataclasses
+    import typing
 
+    from syncsbc.protocols.registry import STACKS
+
+    out = {}
+    for component, kind in STACKS[strategy].COMPONENTS.items():
+        hints = typing.get_type_hints(kind)
+        out.update({f"{component}.{f.name}": hints[f.name] for f in dataclasses.fields(kind)})
+    return out
+
+
+def parse_space(strategy: str, entries: dict[str, Any], source: str) -> list[Param]:
+    """Params from ``{component.parameter: [low, high] | {low, high, log}}``; int or float as the parameter is."""
+    known = tunable(strategy)
     params = []
     for name, spec in entries.items():
         where = f"space.{strategy}.{name}"
-        if name not in StackParams.names():
-            raise UserError(f"not a protocol parameter; valid: {', '.join(StackParams.names())}", source=source, field=where)
-        annotation = ProtocolConfig.model_fields[name].annotation
+        if name not in known:
+            raise UserError(f"not a parameter of stack {strategy}; valid: {', '.join(known)}", source=source, field=where)
+        annotation = known[name]
         if annotation not in (int, float):
             raise UserError("not a numeric parameter", source=source, field=where)
         log = False
@@ -151,9 +164,21 @@ class Tune:
     spaces: dict[str, list[Param]]
 
 
+def nested(values: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """``{"belief.tau": 0.5}`` -> ``{"belief": {"tau": 0.5}}`` (the shape of the ``protocol`` section)."""
+    out: dict[str, dict[str, Any]] = {}
+    for key, value in values.items():
+        component, _, name = key.partition(".")
+        out.setdefault(component, {})[name] = value
+    return out
+
+
 def with_params(spec: RunSpec, values: dict[str, Any]) -> RunSpec:
-    """``spec`` with protocol parameters set (overrides, scenario and id follow)."""
-    scenario = dict(spec.scenario, protocol={**spec.scenario["protocol"], **values})
+    """``spec`` with protocol parameters (``component.parameter`` -> value) set; overrides, scenario and id follow."""
+    protocol = dict(spec.scenario["protocol"])
+    for component, given in nested(values).items():
+        protocol[component] = {**(protocol.get(component) or {}), **given}
+    scenario = dict(spec.scenario, protocol=protocol)
     overrides = spec.overrides + tuple(format_override(f"protocol.{k}", v) for k, v in values.items())
     return dataclasses.replace(spec, id=spec_id(scenario, overrides), overrides=overrides, scenario=scenario)
 
@@ -182,7 +207,7 @@ def load_tune(path: str | Path, extra_overrides: list[str] = (), strategies: lis
         spaces[strategy] = parse_space(strategy, dict(entries), source)
         specs[strategy] = expand(tf, path.parent, [*extra_overrides, f"protocol.stack={strategy}"], source=source)
         for p in spaces[strategy]:
-            if p.name in taken:
+            if any(p.name == k or p.name.startswith(k + ".") for k in taken):
                 raise UserError("tuned, so it cannot also be set", source=source, field=f"protocol.{p.name}")
             for bound in (p.low, p.high):
                 probe = with_params(specs[strategy][0], {p.name: int(bound) if p.integer else float(bound)})
@@ -366,7 +391,7 @@ def write_override(path: Path, tune: Tune, result: StrategyResult) -> Path:
         f"# tune file {tune.source}; code {code_version()}\n"
         f"# Use it from a scenario:  include: [{path.name}]   (the including file wins on conflicts)\n"
     )
-    body = yaml.safe_dump({"protocol": {"stack": result.strategy, **result.best_params}}, sort_keys=False)
+    body = yaml.safe_dump({"protocol": {"stack": result.strategy, **nested(result.best_params)}}, sort_keys=False)
     write_atomic(path, header + body)
     return path
 

@@ -1,102 +1,191 @@
-"""The ``protocol`` section: which stack each robot runs, and every one of its parameters.
+"""The ``protocol`` section: which stack each robot runs, and the parameters of the components it reads.
 
-Defaults are the authors' (``syncsbc.protocols.stack.StackParams`` holds the same values; a test
-keeps the two in step). ``make_stack(scenario.protocol, robot_id, n_classes)`` builds a robot's stack.
+Generated from the protocols' own declarations, so a parameter is declared once: each built-in stack
+lists its components (``Stack.COMPONENTS``: consensus, smoothing, trigger, belief, gossip, ibs,
+anomaly), each component's parameters are a dataclass beside its code (``syncsbc.protocols.params``
+carries their units, bounds and descriptions), and this module turns every dataclass into a section
+and every stack into a protocol model holding exactly the components it reads. The section is a union
+told apart by ``stack``; a component or parameter the chosen stack does not read is an error naming it.
+
+``make_stack(scenario.protocol, robot_id, n_classes)`` builds a robot's stack.
 """
 
 from __future__ import annotations
 
-from typing import Any, Literal
+import dataclasses
+import typing
+from functools import cache
+from typing import Annotated, Any, Literal, Union
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Discriminator, Field, Tag, ValidationError, create_model, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
-from syncsbc.protocols.registry import STACKS, canonical_name
-from syncsbc.protocols.stack import StackParams
+from syncsbc.protocols.registry import DEFAULT_STACK, STACKS, canonical_name
+from syncsbc.protocols.stack import Stack
 
 from .base import Section
 
-_D = StackParams()
+_STACK_DOC = (
+    "Built-in stack (pure_sh, esb, esi; Stage-1 only: sample_hold, averaging, entropy, variance), "
+    "a user protocol as module:Class, or 'none' (physics only: no classifier, protocol or radio)."
+)
 
 
-class ProtocolConfig(Section):
-    """One robot's protocol stack. Times in seconds, probabilities in [0, 1], disagreements in
-    squared probability distance (summed over neighbours)."""
+def _title(name: str) -> str:
+    return "".join(part.capitalize() for part in name.split("_"))
 
-    stack: str = Field(
-        "esb",
-        description=(
-            "Built-in stack (pure_sh, esb, esi; Stage-1 only: sample_hold, averaging, entropy, variance), "
-            "a user protocol as module:Class, or 'none' (physics only: no classifier, protocol or radio)."
-        ),
+
+@cache
+def component_section(kind: type) -> type[Section]:
+    """The scenario section of one parameter dataclass: same fields, defaults, bounds and descriptions."""
+    hints = typing.get_type_hints(kind)
+    fields: dict[str, Any] = {}
+    for f in dataclasses.fields(kind):
+        m = f.metadata
+        annotation: Any = Literal[m["choices"]] if m.get("choices") else hints[f.name]
+        unit = m.get("unit") or ""
+        bounds = {k: m[k] for k in ("gt", "ge", "lt", "le") if m.get(k) is not None}
+        description = m["doc"] + (f" Unit: {unit}." if unit else "")
+        extra = {"unit": unit} if unit else None
+        fields[f.name] = (annotation, Field(f.default, description=description, json_schema_extra=extra, **bounds))
+    name = kind.__name__.removesuffix("Params")
+    return create_model(f"{name}Section", __base__=Section, __doc__=kind.__doc__, **fields)
+
+
+class _BuiltinProtocol(Section):
+    """A built-in stack and the components it reads (subclasses are generated per stack)."""
+
+    STACK: typing.ClassVar[type[Stack]]
+
+    @field_validator("stack", check_fields=False)
+    @classmethod
+    def _canonical(cls, value: str) -> str:
+        key = canonical_name(value)
+        if key != cls.STACK.name:
+            raise ValueError(f"this section is for stack {cls.STACK.name!r}, not {value!r}")
+        return key
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _unread_keys(cls, data: Any, handler: Any) -> Any:
+        return _explained(cls.STACK.name, cls.STACK.COMPONENTS, data, handler)
+
+    def components(self) -> dict[str, dict[str, Any]]:
+        """Component name -> {parameter: value}, as the stack takes them."""
+        return {name: getattr(self, name).model_dump() for name in self.STACK.COMPONENTS}
+
+
+def _explained(stack: str, components: dict[str, type], data: Any, handler: Any) -> Any:
+    """Validate ``data`` with ``handler``; an unknown top-level key is said in the stack's terms."""
+    try:
+        return handler(data)
+    except ValidationError as exc:
+        raise ValidationError.from_exception_data(exc.title, [_explain(stack, components, e) for e in exc.errors()]) from None
+
+
+def _explain(stack: str, components: dict[str, type], err: dict[str, Any]) -> dict[str, Any]:
+    detail = {k: err[k] for k in ("type", "loc", "input", "ctx") if k in err}
+    if err["type"] != "extra_forbidden" or len(err["loc"]) != 1:
+        return detail
+    key = str(err["loc"][0])
+    reads = ", ".join(components) or "nothing (physics only)"
+    if key == "params":
+        msg = f"only for module:Class protocols; stack {stack} reads {reads}"
+    elif any(key in s.COMPONENTS for s in STACKS.values()):
+        msg = f"not read by stack {stack}; it reads {reads}"
+    else:
+        homes = [c for c, kind in components.items() if key in {f.name for f in dataclasses.fields(kind)}]
+        hint = f" ({key} is {homes[0]}.{key})" if homes else ""
+        msg = f"unknown key; stack {stack} reads {reads}{hint}"
+    detail["type"] = PydanticCustomError("not_read", msg)
+    detail.pop("ctx", None)
+    return detail
+
+
+@cache
+def stack_section(name: str) -> type[Section]:
+    """The protocol model of built-in stack ``name``: ``stack`` plus one section per component it reads."""
+    stack = STACKS[name]
+    fields: dict[str, Any] = {"stack": (str, Field(name, description=_STACK_DOC))}
+    for component, kind in stack.COMPONENTS.items():
+        section = component_section(kind)
+        fields[component] = (section, Field(default_factory=section, description=(kind.__doc__ or "").strip()))
+    model = create_model(
+        f"{_title(name)}Protocol", __base__=_BuiltinProtocol, __doc__=f"Stack {name}: {(stack.__doc__ or '').strip()}", **fields
     )
+    model.STACK = stack
+    return model
+
+
+class UserProtocol(Section):
+    """A user protocol, ``module:Class``, with its keyword arguments."""
+
+    stack: str = Field(description=_STACK_DOC)
     params: dict[str, Any] = Field(
         default_factory=dict,
-        description="Keyword arguments for a module:Class protocol (built-in stacks use the fields below).",
+        description="Keyword arguments for the class; for a subclass of Stack, its components ({trigger: {sigma: 0}}).",
     )
-    # timing
-    step_s: float = Field(_D.step_s, gt=0, description="Consensus step period, s (authors: 0.5).")
-    # smoothing
-    alpha_start: float = Field(_D.alpha_start, gt=0, le=1, description="EWMA alpha at the first prediction (authors: 0.05).")
-    alpha_end: float = Field(_D.alpha_end, gt=0, le=1, description="EWMA alpha after the ramp; the constant alpha when alpha_ramp_steps is 0 (authors: 0.4).")
-    alpha_ramp_steps: int = Field(_D.alpha_ramp_steps, ge=0, description="Predictions over which alpha ramps linearly; 0 = constant alpha_end (authors: 150).")
-    ewma_init: Literal["zero", "first"] = Field(_D.ewma_init, description="EWMA start: 'zero' (authors) or 'first' (the first prediction).")
-    # event trigger
-    sigma: float = Field(_D.sigma, ge=0, description="Event trigger: sample and send when E_i >= sigma n_i; 0 = every step (authors: 0.02211).")
-    min_interval_s: float = Field(_D.min_interval_s, ge=0, description="Minimum time between two triggers, s.")
-    neighbour_ttl_s: float = Field(_D.neighbour_ttl_s, gt=0, description="A neighbour not heard for this long is forgotten, s.")
-    # Sample-and-Hold
-    tau: float = Field(_D.tau, description="Sample-and-Hold: max I_i must reach this to count up, probability (authors: 0.616).")
-    rho: float = Field(_D.rho, ge=0, description="Sample-and-Hold: n_i must be at most this to count up (authors: 5.76).")
-    hyst: int = Field(_D.hyst, ge=1, description="Qualifying steps before a class turns on, all Stage-1 rules (authors: 5).")
-    tau_off: float = Field(_D.tau_off, description="Sample-and-Hold: max I_i below this counts down, probability (authors: 0.3).")
-    rho_off: float = Field(_D.rho_off, ge=0, description="Sample-and-Hold: n_i above this counts down (authors: 10).")
-    # other Stage-1 rules
-    avg_on: float = Field(_D.avg_on, description="Averaging: consensus value to count up, probability.")
-    avg_off: float = Field(_D.avg_off, description="Averaging: consensus value below which to count down, probability.")
-    entropy_on: float = Field(_D.entropy_on, description="Entropy fusion: certainty-weighted support to count up, in [0, 1].")
-    entropy_off: float = Field(_D.entropy_off, description="Entropy fusion: support below which to count down, in [0, 1].")
-    variance_on: float = Field(_D.variance_on, description="Neighbor variance: own P to be a candidate class, probability.")
-    variance_off: float = Field(_D.variance_off, description="Neighbor variance: own P below which to count down, probability.")
-    variance_max: float = Field(_D.variance_max, ge=0, description="Neighbor variance: disagreement at most this to count up.")
-    variance_off_max: float = Field(_D.variance_off_max, ge=0, description="Neighbor variance: disagreement above this counts down.")
-    # Stage 2
-    gossip_roll_s: float = Field(_D.gossip_roll_s, gt=0, description="Boolean gossip epoch roll period, s (authors: 0.8).")
-    gossip_merge_s: float = Field(_D.gossip_merge_s, gt=0, description="Boolean gossip: changes rebroadcast at most this often, s (authors' merge: 0.25).")
-    quiet_check_s: float = Field(_D.quiet_check_s, gt=0, description="Conclusion check period, ESB and ESI, s (authors: 0.4).")
-    esb_quiet_s: float = Field(_D.esb_quiet_s, ge=0, description="ESB concludes once its gossip bits are unchanged this long, s (authors: 3).")
-    ibs_quiet_s: float = Field(_D.ibs_quiet_s, ge=0, description="ESI: merged view unchanged this long, s (authors: 2) ...")
-    ibs_stable_s: float = Field(_D.ibs_stable_s, ge=0, description="... then its local result stable this long, s (authors: 1).")
-    ibs_settle_s: float = Field(_D.ibs_settle_s, ge=0, description="IBS: a claim commits no sooner than this, s.")
-    ibs_lease_s: float = Field(_D.ibs_lease_s, ge=0, description="IBS: a token held unchanged this long may be taken over, s.")
-    ibs_forward_s: float = Field(_D.ibs_forward_s, ge=0, description="IBS: news merged from a neighbour is forwarded after this, s.")
-    min_neighbours: int = Field(_D.min_neighbours, ge=0, description="Live neighbours needed to conclude (ESB, ESI).")
-    # anomaly
-    anomaly_up: float = Field(_D.anomaly_up, ge=0, description="Anomaly counter increment per disagreement (authors: 2).")
-    anomaly_down: float = Field(_D.anomaly_down, ge=0, description="Anomaly counter decrement per agreement (authors: 1).")
-    anomaly_half: float = Field(_D.anomaly_half, gt=0, description="Anomaly count at which the likelihood is 0.5.")
 
     @field_validator("stack")
     @classmethod
-    def _known_stack(cls, value: str) -> str:
+    def _reference(cls, value: str) -> str:
         key = canonical_name(value)
-        if key == "none":  # physics only: no classifier, protocol or radio
-            return key
-        if ":" in key:
-            module, _, attr = key.partition(":")
-            if not module or not attr:
-                raise ValueError(f"protocol reference {value!r} must look like module:Class")
-            return key
-        if key not in STACKS:
-            raise ValueError(f"unknown stack {value!r}; expected one of {', '.join(STACKS)} or module:Class")
+        module, _, attr = key.partition(":")
+        if not module or not attr:
+            raise ValueError(f"protocol reference {value!r} must look like module:Class")
         return key
 
-    @model_validator(mode="after")
-    def _params_only_for_user_protocols(self) -> "ProtocolConfig":
-        if self.params and ":" not in self.stack:
-            raise ValueError("params: only for module:Class protocols; set built-in parameters as fields of 'protocol'")
-        StackParams.from_kwargs(self.stack_params())  # the stack-side checks (e.g. alpha ranges) agree
-        return self
 
-    def stack_params(self) -> dict[str, Any]:
-        """The built-in parameters as keyword arguments (what ``StackParams`` takes)."""
-        return {name: getattr(self, name) for name in StackParams.names()}
+class NoProtocol(Section):
+    """Physics only: no classifier, protocol or radio."""
+
+    stack: Literal["none"] = Field("none", description=_STACK_DOC)
+
+    @field_validator("stack", mode="before")
+    @classmethod
+    def _lower(cls, value: Any) -> Any:
+        return canonical_name(value) if isinstance(value, str) else value
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _unread_keys(cls, data: Any, handler: Any) -> Any:
+        return _explained("none", {}, data, handler)
+
+
+class UnknownProtocol(Section):
+    """Stands for a stack name that is none of the above, so that the error names ``protocol.stack``."""
+
+    stack: str
+
+    @field_validator("stack")
+    @classmethod
+    def _unknown(cls, value: str) -> str:
+        raise ValueError(f"unknown stack {value!r}; expected one of {', '.join(STACKS)}, none or module:Class")
+
+
+#: Protocol model of each built-in stack, by canonical name.
+STACK_SECTIONS: dict[str, type[Section]] = {name: stack_section(name) for name in STACKS}
+
+
+def _pick(value: Any) -> str:
+    stack = value.get("stack", DEFAULT_STACK) if isinstance(value, dict) else getattr(value, "stack", None)
+    if not isinstance(stack, str):
+        return "UnknownProtocol"
+    key = canonical_name(stack)
+    if key == "none":
+        return "NoProtocol"
+    if ":" in key:
+        return "UserProtocol"
+    return STACK_SECTIONS[key].__name__ if key in STACK_SECTIONS else "UnknownProtocol"
+
+
+_MEMBERS = (*STACK_SECTIONS.values(), UserProtocol, NoProtocol, UnknownProtocol)
+ProtocolConfig = Annotated[
+    Union[tuple(Annotated[m, Tag(m.__name__)] for m in _MEMBERS)],  # type: ignore[misc]
+    Discriminator(_pick),
+]
+
+
+def default_protocol() -> Section:
+    """The default section: stack esb with the authors' parameters."""
+    return STACK_SECTIONS[DEFAULT_STACK]()
