@@ -1,6 +1,6 @@
 # Diagnostic for the Stage-1 claim: stage1.yaml with one change, the EWMA P starts at the first
 # prediction (protocol.smoothing.init: first) instead of at zero (the authors' choice). With P at zero the
-# thresholds on P's magnitude (Sample-and-Hold's tau, Averaging's avg_on) wait out the ramp of alpha
+# thresholds on P's magnitude (Sample-and-Hold's tau, Averaging's belief.on) wait out the ramp of alpha
 # from 0.05, while entropy fusion normalises P and does not; started at the first prediction, every
 # strategy faces the same P.
 name: stage1-ewma-first

@@ -99,9 +99,9 @@ def estimate(sc) -> Estimate:
         step_s = _step_s(sc.protocol)
         steps = n * t / step_s
         copies = 3 * steps * _neighbours(sc) * (1 + sc.network.duplicate_p)
-        ev["protocol.step_s"] = steps
+        ev["protocol.consensus.step_s"] = steps
         ev["network.radius_m"] = copies
-        mem["protocol.step_s"] = steps * 4 * _BELIEF_BYTES
+        mem["protocol.consensus.step_s"] = steps * 4 * _BELIEF_BYTES
         mem["network.radius_m"] = copies * _COPY_BYTES
     return Estimate(sum(ev.values()), sum(mem.values()), ev, mem)
 
@@ -115,7 +115,7 @@ def _step_s(protocol) -> float:
             value = getattr(section, name)
             if hasattr(type(value), "model_fields"):
                 walk(value)
-            elif name in ("step_s", "gossip_roll_s", "quiet_check_s") and isinstance(value, (int, float)) and value > 0:
+            elif name in ("step_s", "roll_s", "check_s") and isinstance(value, (int, float)) and value > 0:
                 found.append(float(value))
 
     walk(protocol)
