@@ -12,9 +12,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from .core.version import __version__
 from .scenario import Scenario, load_scenario
-
-__version__ = "0.1.0"
 
 if TYPE_CHECKING:  # pragma: no cover
     from .pipeline.simulation import Simulation, simulate

@@ -287,7 +287,7 @@ def load_sweep(path: str | Path, extra_overrides: list[str] = ()) -> Sweep:
 @functools.lru_cache(maxsize=1)
 def code_version() -> str:
     """``<package version>+g<git commit>[.dirty]`` of the code that runs, or just the version outside git."""
-    from .. import __version__
+    from ..core.version import __version__
 
     here = Path(__file__).resolve().parent
     try:
