@@ -11,7 +11,7 @@ from syncsbc.errors import UserError
 from syncsbc.measure.bands import load_bands
 from syncsbc.measure.convergence import converged_mask, detect_convergence
 from syncsbc.measure.metrics import METRIC_NAMES, swarm_metrics_series
-from syncsbc.report.plot import belief_classes, plot_run
+from syncsbc.report.plot import belief_classes, plot_run, save_figure
 from syncsbc.report.render import frame_indices, render_gif
 from syncsbc.report.rundir import RunDir, read_csv
 
@@ -179,15 +179,31 @@ def test_read_csv_fast_and_slow_paths_agree(tmp_path):
 # ---------------------------------------------------------------- figures
 
 
-def test_plot_png(tmp_path, run_dir):
-    out = plot_run(run_dir)
-    assert out == run_dir / "metrics.png"
+def test_plot_returns_a_figure(tmp_path, run_dir):
+    import matplotlib.figure
+
+    fig = plot_run(run_dir)
+    assert isinstance(fig, matplotlib.figure.Figure)
+    assert len(fig.axes) == len(METRIC_NAMES)
+    assert fig.axes[-1].get_xlabel() == "time (s)"
+    base_h = fig.get_figheight()
+    out = save_figure(fig, tmp_path / "m.png")
     with Image.open(out) as im:
         assert im.format == "PNG"
-        base_h = im.size[1]
     rich = write_run(tmp_path / "rich", messages=True, beliefs="columns")
-    with Image.open(plot_run(rich, tmp_path / "sub" / "rich.png")) as im:
-        assert im.size[1] > base_h  # message and belief panels were added
+    fig = plot_run(rich)
+    assert fig.get_figheight() > base_h  # message and belief panels were added
+    labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    assert "no belief yet" in labels  # every colour of the belief lanes is in a legend
+    b_axis = next(ax for ax in fig.axes if ax.get_ylabel() == "b per robot")
+    ticks = [t.get_text() for t in b_axis.get_yticklabels() if t.get_text()]
+    assert ticks and all(t.isdigit() for t in ticks)  # robot ids, not 0.0, 2.5, ...
+    fig = plot_run(rich, panels="scatter,s")
+    assert [ax.get_ylabel() for ax in fig.axes] == ["scatter", "s per robot"]
+    with pytest.raises(UserError, match="unknown panel"):
+        plot_run(rich, panels="scatter,nope")
+    for suffix in (".svg", ".pdf"):
+        assert save_figure(plot_run(run_dir, panels="scatter"), tmp_path / f"m{suffix}").stat().st_size > 1000
 
 
 def test_frame_indices():
@@ -237,3 +253,44 @@ def test_forward_fill_holds_each_robots_last_value():
     np.testing.assert_array_equal(got[1:], [[2.0, 1.0], [2.0, 1.0], [3.0, 4.0]])
     v = forward_fill(np.array([[[nan, nan]], [[0.2, 0.8]], [[nan, nan]]]))
     np.testing.assert_array_equal(v[2, 0], [0.2, 0.8])
+
+
+def test_plot_shows_partition_sync_instants_and_delta(tmp_path):
+    """A partition run's figure: the window shaded and labelled on every panel, s beside b, t* marked, Δ written."""
+    run_dir = write_run(tmp_path / "part", messages=True, beliefs="columns")
+    # s follows b 1 s later; the scenario partitions robots 0-1 from the rest from 2 s to 5 s
+    rows = (run_dir / "beliefs.csv").read_text().splitlines()
+    header = rows[0].replace(",s,", ",s_0,s_1,s_2,")
+    body = []
+    for line in rows[1:]:
+        c = line.split(",")
+        c[11:12] = ["0", str(int(float(c[0]) > 7)), "0"]
+        body.append(",".join(c))
+    (run_dir / "beliefs.csv").write_text("\n".join([header, *body]) + "\n")
+    scenario = yaml.safe_load((run_dir / "scenario.yaml").read_text())
+    scenario["faults"] = {"partitions": [{"groups": [[0, 1]], "direction": "symmetric", "start_s": 2.0, "duration_s": 3.0}]}
+    (run_dir / "scenario.yaml").write_text(yaml.safe_dump(scenario))
+    summary = json.loads((run_dir / "summary.json").read_text())
+    summary["sync"] = {"behavior": "cyclic_pursuit", "t_b": [6.0] * 5, "t_star": [7.0, 7.0, 7.5, 8.0, 8.25], "delta_s": 1.25,
+                       "delta_censored": False, "concluded": 5, "n_robots": 5}
+    (run_dir / "summary.json").write_text(json.dumps(summary))
+    fig = plot_run(run_dir)
+    from matplotlib.patches import Rectangle
+
+    def x_extent(p):
+        if isinstance(p, Rectangle):
+            return round(p.get_x(), 6), round(p.get_x() + p.get_width(), 6)
+        xy = np.asarray(p.get_xy())
+        return round(float(xy[:, 0].min()), 6), round(float(xy[:, 0].max()), 6)
+
+    for ax in fig.axes:
+        spans = [x_extent(p) for p in ax.patches if isinstance(p, Rectangle) or hasattr(p, "get_xy")]
+        assert (2.0, 5.0) in spans, f"{ax.get_ylabel()}: no shaded partition window"
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert any("partition 0-1 | the rest" in t for t in texts)
+    assert any("Δ = 1.25 s" in t for t in texts)
+    s_axis = next(ax for ax in fig.axes if ax.get_ylabel() == "s per robot")
+    marks = np.vstack([c.get_offsets() for c in s_axis.collections if len(c.get_offsets()) == 5])
+    np.testing.assert_allclose(sorted(marks[:, 0]), [7.0, 7.0, 7.5, 8.0, 8.25])
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "partition" in legend and "t_GT" in legend

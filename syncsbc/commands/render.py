@@ -21,6 +21,9 @@ def register(app: typer.Typer) -> None:
         """Render the run as an animated GIF."""
         from ..report.render import render_gif
 
+        from .outdir import check_file_out
+
+        check_file_out(out)
         path = render_gif(run_dir, out, fps=fps, every=every, max_frames=max_frames, links=links, dpi=dpi,
                           progress=True)
         typer.echo(str(path))

@@ -1,6 +1,8 @@
-"""An animated GIF of a run from robots.csv: the arena, each robot as a circle with a heading line, its
-ToF ray (length tof_m from the sensor on the body edge; red while it detects a robot), the behavior label
-and time, and, when messages.csv exists, a faint line for each message delivered since the last frame."""
+"""An animated GIF of a run from robots.csv: the arena, each robot as a circle filled with the colour of its
+internal belief b and ringed with that of its synchronized belief s (beliefs.csv; grey: none), a heading
+line, its ToF ray (length tof_m from the sensor on the body edge; red while it detects a robot; none before
+its first reading), crashed robots faded and crossed, the behavior label and time, a colour legend, and,
+when messages.csv exists, a faint line for each message delivered since the last frame."""
 
 from __future__ import annotations
 
@@ -16,8 +18,11 @@ from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E4
 from PIL import Image  # noqa: E402
 
 from ..errors import UserError  # noqa: E402
-from .plot import BEHAVIOR_COLORS  # noqa: E402
+from ..core.classes import CLASSES  # noqa: E402
+from .faults import fault_windows  # noqa: E402
+from .plot import BEHAVIOR_COLORS, NO_BELIEF_COLOR, _Filled, _Only, belief_classes  # noqa: E402
 from .rundir import RunDir  # noqa: E402
+from .sensing import first_tof_times  # noqa: E402
 
 #: Journal events that mean "a receiver got this message".
 DELIVERY_EVENTS = frozenset({"deliver", "delivered", "receive", "received", "recv", "rx"})
@@ -52,6 +57,25 @@ def _message_links(run: RunDir) -> tuple[np.ndarray, np.ndarray, np.ndarray] | N
     return msgs["time_s"][ok], snd[ok].astype(int), rcv[ok].astype(int)
 
 
+def _belief_classes(run: RunDir, robots: np.ndarray):
+    """(belief times, b classes (T, N), s classes (T, N)) on the beliefs' own time grid, held between rows,
+    columns in the order of ``robots`` (-1: no belief, or no row for that robot); Nones without beliefs.csv."""
+    if run.beliefs is None:
+        return None, None, None
+    filled = _Filled(run.beliefs)
+    col = {int(r): j for j, r in enumerate(filled.robots)}
+    out = []
+    for field in ("b", "s"):
+        cls = belief_classes(_Only(filled, field)) if field in filled else None
+        grid = np.full((len(filled.time_s), len(robots)), -1, dtype=int)
+        if cls is not None:
+            for j, r in enumerate(robots):
+                if int(r) in col:
+                    grid[:, j] = cls[:, col[int(r)]]
+        out.append(grid)
+    return filled.time_s, out[0], out[1]
+
+
 class _Scene:
     """The figure and its artists, updated in place frame after frame."""
 
@@ -63,8 +87,10 @@ class _Scene:
         self.track = track
         n = len(track.robots)
         inch = 5.0 / max(w, h)
-        self.fig = plt.figure(figsize=(w * inch + 0.2, h * inch + 0.55), dpi=dpi)
-        self.ax = self.fig.add_axes((0.02, 0.02, 0.96, 0.96 * (h * inch) / (h * inch + 0.55)))
+        legend_in = 0.75  # below the arena: the colour legend
+        self.fig = plt.figure(figsize=(w * inch + 0.2, h * inch + 0.55 + legend_in), dpi=dpi)
+        total = h * inch + 0.55 + legend_in
+        self.ax = self.fig.add_axes((0.02, legend_in / total, 0.96, 0.96 * (h * inch) / total))
         ax = self.ax
         ax.set_xlim(-0.02 * w, 1.02 * w)
         ax.set_ylim(-0.02 * h, 1.02 * h)
@@ -81,7 +107,8 @@ class _Scene:
                                         offset_transform=ax.transData, facecolors="#cfe3f5", edgecolors="0.15",
                                         linewidths=1.0, zorder=3)
         self.headings = LineCollection([], colors="0.1", linewidths=1.4, zorder=4)
-        for artist in (self.links, self.rays, self.bodies, self.headings):
+        self.crossed = LineCollection([], colors="k", linewidths=1.6, zorder=6)
+        for artist in (self.links, self.rays, self.bodies, self.headings, self.crossed):
             ax.add_collection(artist)
         self.rays.set_clip_path(arena)
         self.ids = []
@@ -90,6 +117,10 @@ class _Scene:
         self.title = self.fig.text(0.03, 0.985, "", fontsize=10, va="top", ha="left")
         self.clock = self.fig.text(0.97, 0.985, "", fontsize=10, va="top", ha="right", family="monospace")
         self.robot_row = {int(r): j for j, r in enumerate(track.robots)}
+        self.first_read = first_tof_times(run, track.robots)
+        self.crashes = [f for f in fault_windows(run) if f["kind"] == "crash"]
+        self.belief_t, self.b_class, self.s_class = _belief_classes(run, track.robots)
+        self._legend()
         self.converged = None
         if run.has("metrics.csv"):
             m = run.metrics
@@ -107,8 +138,20 @@ class _Scene:
         pos = np.c_[x, y]
         edge = pos + self.radius * np.c_[c, s]
         self.bodies.set_offsets(pos)
+        b, sc = self._classes_at(t)
+        down = np.array([any(int(r) in f["robots"] and f["start_s"] <= t < f["end_s"] for f in self.crashes)
+                         for r in tr.robots], dtype=bool)
+        face = [NO_BELIEF_COLOR if k < 0 else BEHAVIOR_COLORS[CLASSES[k]] for k in b]
+        self.bodies.set_facecolors([(*matplotlib.colors.to_rgb(c), 0.35 if d else 1.0) for c, d in zip(face, down)])
+        self.bodies.set_edgecolors(["0.15" if k < 0 else BEHAVIOR_COLORS[CLASSES[k]] for k in sc])
+        self.bodies.set_linewidths(np.where(sc >= 0, 2.6, 1.0))
+        cross = []
+        for j in np.flatnonzero(down):
+            q = 0.8 * self.radius
+            cross += [[(x[j] - q, y[j] - q), (x[j] + q, y[j] + q)], [(x[j] - q, y[j] + q), (x[j] + q, y[j] - q)]]
+        self.crossed.set_segments(cross)
         self.headings.set_segments(np.stack([pos, edge], axis=1))
-        length = np.where(np.isfinite(tof), tof, 0.0)
+        length = np.where(np.isfinite(tof) & (t >= self.first_read), tof, 0.0)  # no placeholder before a reading
         self.rays.set_segments(np.stack([edge, edge + length[:, None] * np.c_[c, s]], axis=1))
         self.rays.set_colors([RAY_DETECTED if d else RAY_CLEAR for d in det])
         self.rays.set_linewidths(np.where(det, 2.2, 1.0))
@@ -135,6 +178,30 @@ class _Scene:
         self.clock.set_text(f"t = {t:6.1f} s")
         self.fig.canvas.draw()
         return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+
+    def _classes_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Each robot's b and s class index at time t (-1: none)."""
+        n = len(self.track.robots)
+        if self.belief_t is None or not len(self.belief_t):
+            return np.full(n, -1), np.full(n, -1)
+        i = int(np.searchsorted(self.belief_t, t, side="right")) - 1
+        if i < 0:
+            return np.full(n, -1), np.full(n, -1)
+        return self.b_class[i], self.s_class[i]
+
+    def _legend(self) -> None:
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import Patch
+
+        handles = [Patch(facecolor=BEHAVIOR_COLORS[c], edgecolor="0.15", label=c.replace("_", " ")) for c in CLASSES]
+        handles += [Patch(facecolor=NO_BELIEF_COLOR, edgecolor="0.15", label="no belief"),
+                    Line2D([], [], color=RAY_CLEAR, lw=1.2, label="ToF ray"), Line2D([], [], color=RAY_DETECTED, lw=2, label="sees a robot")]
+        if self.run.has("messages.csv"):
+            handles.append(Line2D([], [], color="#7b3294", ls=":", lw=1.2, label="message delivered"))
+        if self.crashes:
+            handles.append(Line2D([], [], color="k", marker="x", ls="", label="crashed"))
+        self.fig.legend(handles=handles, loc="lower center", ncol=min(5, len(handles)), fontsize=7, frameon=False,
+                        title="fill: internal belief b, ring: synchronized belief s", title_fontsize=7)
 
     def close(self) -> None:
         plt.close(self.fig)
