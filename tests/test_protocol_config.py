@@ -107,6 +107,8 @@ def test_schema_shows_each_stack_and_component_with_units():
     defs = schema["$defs"]
     assert {"EsbProtocol", "EsiProtocol", "SampleHoldProtocol", "GossipSection", "IbsSection"} <= set(defs)
     assert set(defs["EsbProtocol"]["properties"]) == {"stack", *STACKS["esb"].COMPONENTS}
+    assert defs["EsbProtocol"]["properties"]["stack"]["const"] == "esb"  # editors tell the stacks apart
+    assert len(schema["properties"]["protocol"]["oneOf"]) == len(STACKS) + 2  # built-ins, module:Class, none
     step = defs["ConsensusSection"]["properties"]["step_s"]
     assert step["unit"] == "s" and "Unit: s." in step["description"] and step["exclusiveMinimum"] == 0
     json.dumps(schema)

@@ -18,6 +18,7 @@ from functools import cache
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import Discriminator, Field, Tag, ValidationError, create_model, field_validator, model_validator
+from pydantic.json_schema import SkipJsonSchema
 from pydantic_core import PydanticCustomError
 
 from syncsbc.protocols.registry import DEFAULT_STACK, STACKS, canonical_name
@@ -57,13 +58,10 @@ class _BuiltinProtocol(Section):
 
     STACK: typing.ClassVar[type[Stack]]
 
-    @field_validator("stack", check_fields=False)
+    @field_validator("stack", mode="before", check_fields=False)
     @classmethod
-    def _canonical(cls, value: str) -> str:
-        key = canonical_name(value)
-        if key != cls.STACK.name:
-            raise ValueError(f"this section is for stack {cls.STACK.name!r}, not {value!r}")
-        return key
+    def _canonical(cls, value: Any) -> Any:
+        return canonical_name(value) if isinstance(value, str) else value
 
     @model_validator(mode="wrap")
     @classmethod
@@ -106,7 +104,7 @@ def _explain(stack: str, components: dict[str, type], err: dict[str, Any]) -> di
 def stack_section(name: str) -> type[Section]:
     """The protocol model of built-in stack ``name``: ``stack`` plus one section per component it reads."""
     stack = STACKS[name]
-    fields: dict[str, Any] = {"stack": (str, Field(name, description=_STACK_DOC))}
+    fields: dict[str, Any] = {"stack": (Literal[name], Field(name, description=_STACK_DOC))}
     for component, kind in stack.COMPONENTS.items():
         section = component_section(kind)
         fields[component] = (section, Field(default_factory=section, description=(kind.__doc__ or "").strip()))
@@ -120,7 +118,7 @@ def stack_section(name: str) -> type[Section]:
 class UserProtocol(Section):
     """A user protocol, ``module:Class``, with its keyword arguments."""
 
-    stack: str = Field(description=_STACK_DOC)
+    stack: str = Field(description=_STACK_DOC, json_schema_extra={"pattern": "^[^:]+:.+$"})
     params: dict[str, Any] = Field(
         default_factory=dict,
         description="Keyword arguments for the class; for a subclass of Stack, its components ({trigger: {sigma: 0}}).",
@@ -179,9 +177,9 @@ def _pick(value: Any) -> str:
     return STACK_SECTIONS[key].__name__ if key in STACK_SECTIONS else "UnknownProtocol"
 
 
-_MEMBERS = (*STACK_SECTIONS.values(), UserProtocol, NoProtocol, UnknownProtocol)
+_MEMBERS = tuple(Annotated[m, Tag(m.__name__)] for m in (*STACK_SECTIONS.values(), UserProtocol, NoProtocol))
 ProtocolConfig = Annotated[
-    Union[tuple(Annotated[m, Tag(m.__name__)] for m in _MEMBERS)],  # type: ignore[misc]
+    Union[(*_MEMBERS, Annotated[UnknownProtocol, Tag("UnknownProtocol"), SkipJsonSchema()])],  # type: ignore[misc]
     Discriminator(_pick),
 ]
 
