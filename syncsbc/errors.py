@@ -22,3 +22,22 @@ class RunFailure(Exception):
 
     The CLI prints it as one line and exits with code 1; ``--debug`` shows the traceback.
     """
+
+
+class MissingExtra(UserError):
+    """A feature whose optional dependencies are not installed; the message names the extra to install."""
+
+    def __init__(self, feature: str, extra: str, *, source: str | None = None):
+        self.extra = extra
+        super().__init__(f"{feature} needs the optional dependencies of syncsbc[{extra}]: "
+                         f"pip install 'syncsbc[{extra}]'", source=source)
+
+
+def require_extra(module: str, extra: str, feature: str, *, source: str | None = None) -> None:
+    """Import ``module`` (to check it is installed), or raise MissingExtra naming ``extra``."""
+    import importlib
+
+    try:
+        importlib.import_module(module)
+    except ImportError:
+        raise MissingExtra(feature, extra, source=source) from None

@@ -25,6 +25,9 @@ def register(app: typer.Typer) -> None:
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar or table."),
     ) -> None:
         """Minimise the delay from t_GT to internal belief formation (early beliefs penalised); write best-STRATEGY.yaml."""
+        from ..errors import require_extra
+
+        require_extra("optuna", "tune", "syncsbc tune")
         from ..experiments.executors import make_executor
         from ..experiments.tune import load_tune, open_storage, run_tune
 

@@ -13,7 +13,7 @@ import logging
 from abc import ABC, abstractmethod
 from typing import Any, Callable, Iterable, Iterator
 
-from ..errors import RunFailure, UserError
+from ..errors import RunFailure, UserError, require_extra
 
 #: How long to try reaching a Dask scheduler before giving up, seconds.
 CONNECT_TIMEOUT_S = 5.0
@@ -206,6 +206,7 @@ def make_executor(workers: int = 1, dask: str | None = None, timeout_s: float | 
     if workers < 1:
         raise UserError("must be at least 1", source="--workers")
     if dask:
+        require_extra("distributed", "sweep", "running on Dask", source="--dask")
         return DaskExecutor(dask, workers, timeout_s)
     return InlineExecutor() if workers == 1 else LokyExecutor(workers)
 
