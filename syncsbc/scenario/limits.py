@@ -14,6 +14,7 @@ parameter sits in that section.
 
 from __future__ import annotations
 
+import functools
 import typing
 from dataclasses import dataclass
 from pathlib import Path
@@ -187,6 +188,7 @@ def _declared(field: Any) -> Bound:
     return Bound(low, high, low_open, high_open)
 
 
+@functools.lru_cache(maxsize=None)
 def bound_of(cls: type[BaseModel], name: str, in_protocol: bool) -> Bound:
     """The effective bound of ``cls.name``: declared, tightened by the table."""
     b = _declared(cls.model_fields[name])

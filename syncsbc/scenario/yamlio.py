@@ -14,7 +14,12 @@ from typing import Any
 
 import yaml
 from yaml.composer import Composer
-from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+from yaml.constructor import SafeConstructor
+from yaml.nodes import MappingNode, Node, ScalarNode
+from yaml.parser import Parser
+from yaml.reader import Reader
+from yaml.resolver import Resolver
+from yaml.scanner import Scanner
 
 from ..errors import UserError
 
@@ -37,21 +42,8 @@ class _Refused(yaml.YAMLError):
         self.problem_mark = node.start_mark if node is not None else None
 
 
-class BoundedLoader(yaml.SafeLoader):
-    """SafeLoader with a depth bound while composing (no recursion runs deep) and no duplicate keys."""
-
-    def __init__(self, stream):
-        super().__init__(stream)
-        self._depth = 0
-
-    def compose_node(self, parent, index):  # type: ignore[override]
-        self._depth += 1
-        try:
-            if self._depth > MAX_DEPTH:
-                raise _Refused(f"nested deeper than {MAX_DEPTH} levels", None if parent is None else parent)
-            return Composer.compose_node(self, parent, index)
-        finally:
-            self._depth -= 1
+class _Constructor(SafeConstructor):
+    """SafeConstructor that refuses duplicate keys."""
 
     def construct_mapping(self, node, deep=False):  # type: ignore[override]
         if isinstance(node, MappingNode):
@@ -65,6 +57,42 @@ class BoundedLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+class _DepthComposer(Composer):
+    """The pure-Python composer with a depth bound, so composing never recurses deeply."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):  # type: ignore[override]
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _Refused(f"nested deeper than {MAX_DEPTH} levels", parent)
+            return Composer.compose_node(self, parent, index)
+        finally:
+            self._depth -= 1
+
+
+try:  # libyaml parses and composes in C (about ten times faster) and bounds nesting itself
+    from yaml._yaml import CParser
+
+    class BoundedLoader(CParser, _Constructor, Resolver):  # type: ignore[misc]
+        def __init__(self, stream):
+            CParser.__init__(self, stream)
+            _Constructor.__init__(self)
+            Resolver.__init__(self)
+
+except ImportError:  # pragma: no cover - PyYAML without libyaml
+
+    class BoundedLoader(Reader, Scanner, Parser, _DepthComposer, _Constructor, Resolver):  # type: ignore[no-redef]
+        def __init__(self, stream):
+            Reader.__init__(self, stream)
+            Scanner.__init__(self)
+            Parser.__init__(self)
+            _DepthComposer.__init__(self)
+            _Constructor.__init__(self)
+            Resolver.__init__(self)
+
+
 def _refuse(loader: yaml.SafeLoader, node: Node) -> Any:
     raise _Refused(f"the YAML tag {node.tag.replace('tag:yaml.org,2002:', '!!')} is not supported", node)
 
@@ -73,14 +101,15 @@ def _timestamp_as_text(loader: yaml.SafeLoader, node: Node) -> str:
     return loader.construct_scalar(node)
 
 
-BoundedLoader.add_constructor("tag:yaml.org,2002:binary", _refuse)
-BoundedLoader.add_constructor("tag:yaml.org,2002:set", _refuse)
-BoundedLoader.add_constructor("tag:yaml.org,2002:timestamp", _timestamp_as_text)
+_Constructor.add_constructor("tag:yaml.org,2002:binary", _refuse)
+_Constructor.add_constructor("tag:yaml.org,2002:set", _refuse)
+_Constructor.add_constructor("tag:yaml.org,2002:timestamp", _timestamp_as_text)
 
 
 def _check_size(root: Node) -> None:
     """Count the nodes ``root`` expands to (aliases share nodes, so memoise per node), refusing past MAX_NODES."""
     sizes: dict[int, int] = {}
+    heights: dict[int, int] = {}
     # iterative post-order walk: a node's size is 1 + its children's (a shared child counts each time)
     stack: list[tuple[Node, bool]] = [(root, False)]
     on_path: set[int] = set()
@@ -111,6 +140,27 @@ def _check_size(root: Node) -> None:
         if total > MAX_NODES:
             raise _Refused(f"the document expands to more than {MAX_NODES} values (aliases count each use)", node)
         sizes[key] = total
+        height = 1 + max((heights.get(id(c), 1) for c in children), default=0)
+        if height > MAX_DEPTH:
+            raise _Refused(f"nested deeper than {MAX_DEPTH} levels", node)
+        heights[key] = height
+
+
+def _check_depth(root: Node) -> None:
+    """Refuse a tree (no aliases) deeper than MAX_DEPTH, walking it without recursion."""
+    stack = [(root, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, ScalarNode):
+            if len(node.value) > MAX_SCALAR_CHARS:
+                raise _Refused(f"a value longer than {MAX_SCALAR_CHARS} characters", node)
+            continue
+        if depth > MAX_DEPTH:
+            raise _Refused(f"nested deeper than {MAX_DEPTH} levels", node)
+        if isinstance(node, MappingNode):
+            stack.extend((child, depth + 1) for pair in node.value for child in pair if not isinstance(child, ScalarNode))
+        else:
+            stack.extend((child, depth + 1) for child in node.value if not isinstance(child, ScalarNode))
 
 
 def _where(exc: yaml.YAMLError) -> str:
@@ -127,7 +177,10 @@ def load_text(text: str, source: str) -> Any:
         root = loader.get_single_node()
         if root is None:
             return None
-        _check_size(root)
+        if "&" in text:  # anchors, so aliases may multiply the document: count what it expands to
+            _check_size(root)
+        else:  # every node appears once: only the depth needs checking
+            _check_depth(root)
         return loader.construct_document(root)
     except _Refused as exc:
         raise UserError(f"invalid YAML: {_where(exc)}{exc.problem}", source=source) from None
