@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import syncsbc
+from syncsbc.measure.summary import RobotFault
 
 BASE = "scenarios/examples/aggregation-a1.yaml"
 
@@ -23,11 +24,11 @@ def esb_result():
 
 
 def test_esb_synchronizes_every_robot(esb_result):
-    sync = esb_result.summary["sync"]
-    assert esb_result.summary["t_gt_s"] is not None
-    assert sync["concluded"] == 8 and sync["wrong_sync"] == 0
-    assert sync["delta_s"] < 1.0
-    assert all(t >= esb_result.summary["t_gt_s"] for t in sync["t_star"])
+    sync = esb_result.summary.sync
+    assert esb_result.summary.t_gt_s is not None
+    assert sync.concluded == 8 and sync.wrong_sync == 0
+    assert sync.delta_s < 1.0
+    assert all(t >= esb_result.summary.t_gt_s for t in sync.t_star)
 
 
 def test_run_directory_gains_messages_and_beliefs(esb_result, tmp_path):
@@ -45,10 +46,10 @@ def test_run_directory_gains_messages_and_beliefs(esb_result, tmp_path):
 
 def test_pure_sh_sends_state_only_and_syncs_loosely():
     r = _run("protocol.stack=pure_sh", "duration_s=90")
-    sync = r.summary["sync"]
-    assert sync["concluded"] == 8
+    sync = r.summary.sync
+    assert sync.concluded == 8
     # Without a Stage-2 layer each robot concludes on its own evidence: seconds apart.
-    assert sync["delta_s"] > 2.0
+    assert sync.delta_s > 2.0
 
 
 def test_same_seed_same_journal(tmp_path):
@@ -64,19 +65,20 @@ def test_switch_on_synchronized_belief():
         "duration_s=120",
         "behavior.schedule=[{controller: A1, until: {on_sync: own}}, {controller: D1}]",
     )
-    switches = r.summary["switches"]
-    json.dumps(r.summary)  # plain JSON types all the way down (a results store writes it as is)
-    robots = sorted({s["robot"] for s in switches if s["step"] == 1})
+    switches = r.summary.switches
+    plain = r.summary.to_json()
+    assert json.loads(json.dumps(plain)) == plain  # plain JSON types all the way down (a results store writes it)
+    robots = sorted({s.robot for s in switches if s.step == 1})
     assert robots == list(range(8)), switches
-    times = [s["time_s"] for s in switches if s["step"] == 1]
-    t_star = r.summary["sync"]["segments"][0]["t_star"]
+    times = [s.time_s for s in switches if s.step == 1]
+    t_star = r.summary.sync.segments[0].t_star
     # each robot switched on its own synchronized belief, at (or one tick after) its t*
     for robot in range(8):
-        mine = [s["time_s"] for s in switches if s["step"] == 1 and s["robot"] == robot]
+        mine = [s.time_s for s in switches if s.step == 1 and s.robot == robot]
         assert mine and mine[0] >= t_star[robot] - 1e-9
         assert mine[0] - t_star[robot] <= r.scenario.physics.dt_s + 1e-9
     assert max(times) - min(times) < 1.0
-    assert [s["controller"] for s in r.summary["segments"]] == ["A1", "D1"]
+    assert [s.controller for s in r.summary.segments] == ["A1", "D1"]
 
 
 def test_crashed_robot_stops_and_is_counted():
@@ -89,8 +91,8 @@ def test_crashed_robot_stops_and_is_counted():
     late = mine[mine[:, 0] > 2.0]
     assert np.all(late[:, 5] == 0) and np.all(late[:, 6] == 0), "a crashed robot does not drive"
     assert np.any(mine[mine[:, 0] < 1.0][:, 5] != 0), "it drove before the crash"
-    assert r.summary["robot_faults"][0] == {"time_s": 1.0, "robot": 5, "event": "crash"}
-    assert r.summary["sync"]["n_robots"] == 8
+    assert r.summary.robot_faults[0] == RobotFault(time_s=1.0, robot=5, event="crash")
+    assert r.summary.sync.n_robots == 8
 
 
 def test_lossy_run_journal_and_summary_agree(tmp_path):

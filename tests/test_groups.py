@@ -35,10 +35,10 @@ def test_group_series_reads_robot_blocks_and_block_counts_after_t_gt():
     times, counts = group_series(np.array(rows), 2, 1.0)
     assert times.tolist() == [0.0, 1.0, 2.0, 3.0] and counts.tolist() == [1, 1, 2, 2]
     block = groups_block(times, counts, 1.0, since_s=1.0)
-    assert block["samples"] == 3 and block["max"] == 2 and block["final"] == 2
-    assert block["mean"] == pytest.approx(5 / 3) and block["split_fraction"] == pytest.approx(2 / 3)
+    assert block.samples == 3 and block.max == 2 and block.final == 2
+    assert block.mean == pytest.approx(5 / 3) and block.split_fraction == pytest.approx(2 / 3)
     empty = groups_block(times, counts, 1.0, since_s=10.0)
-    assert empty["samples"] == 0 and empty["mean"] is None
+    assert empty.samples == 0 and empty.mean is None
 
 
 def test_a_run_reports_groups_at_its_radius(tmp_path):
@@ -50,10 +50,10 @@ def test_a_run_reports_groups_at_its_radius(tmp_path):
         "network: {radius_m: 0.3}\noutput: {tof_stream: false}\n"
     )
     summary = simulate(load_scenario(path)).summary
-    assert summary["groups"]["radius_m"] == 0.3
-    assert summary["groups"]["max"] >= 2  # the two pairs, 1.6 m apart, cannot hear each other
+    assert summary.groups.radius_m == 0.3
+    assert summary.groups.max >= 2  # the two pairs, 1.6 m apart, cannot hear each other
     wide = simulate(load_scenario(path, overrides=["network.radius_m=2.5"])).summary
-    assert wide["groups"]["max"] == 1 and wide["groups"]["samples"] == summary["groups"]["samples"] > 0
+    assert wide.groups.max == 1 and wide.groups.samples == summary.groups.samples > 0
 
 
 @settings(deadline=None)

@@ -93,10 +93,10 @@ def test_progress_callback_reaches_the_end():
 def test_timed_switch_starts_a_new_segment():
     sc = _scenario("duration_s=8", "behavior.schedule=[{controller: C1, until: {time_s: 4}}, {controller: D1}]")
     result = syncsbc.simulate(sc)
-    segs = result.summary["segments"]
-    assert [s["controller"] for s in segs] == ["C1", "D1"]
-    assert segs[1]["start_s"] == pytest.approx(4.0)
-    assert segs[0]["end_s"] == pytest.approx(4.0)
+    segs = result.summary.segments
+    assert [s.controller for s in segs] == ["C1", "D1"]
+    assert segs[1].start_s == pytest.approx(4.0)
+    assert segs[0].end_s == pytest.approx(4.0)
 
 
 def test_halted_override_never_moves():

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from datetime import datetime
 from pathlib import Path
 
@@ -11,32 +10,31 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
+from ..measure.summary import Summary
+
 
 def default_run_dir(name: str, seed: int) -> Path:
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     return Path("runs") / f"{name}-s{seed}-{stamp}"
 
 
-def summary_table(summary: dict, out: Path) -> Table:
-    table = Table(title=f"run {summary.get('name', '')}", show_header=False)
+def summary_table(summary: Summary, out: Path) -> Table:
+    table = Table(title=f"run {summary.name or ''}", show_header=False)
     table.add_column("field", style="bold")
     table.add_column("value")
     rows = [
-        ("robots", summary["robots"]),
-        ("seed", summary["seed"]),
-        ("behavior", f"{summary.get('behavior')} ({summary.get('controller')})"),
-        ("duration", f"{summary['duration_s']:g} s"),
-        ("wall time", f"{summary['wall_time_s']:.2f} s"),
-        ("real-time factor", f"{summary['real_time_factor']:.1f}x"),
-        ("t_GT", "not converged" if summary.get("t_gt_s") is None else f"{summary['t_gt_s']:.2f} s"),
+        ("robots", summary.robots),
+        ("seed", summary.seed),
+        ("behavior", f"{summary.behavior} ({summary.controller})"),
+        ("duration", f"{summary.duration_s:g} s"),
+        ("wall time", f"{summary.wall_time_s:.2f} s"),
+        ("real-time factor", f"{summary.real_time_factor:.1f}x"),
+        ("t_GT", "not converged" if summary.t_gt_s is None else f"{summary.t_gt_s:.2f} s"),
     ]
-    for key, label in (("messages", "messages sent"), ("sync", "sync delay")):
-        block = summary.get(key)
-        if isinstance(block, dict):
-            if key == "messages" and "sent" in block:
-                rows.append((label, block["sent"]))
-            if key == "sync" and block.get("delta_s") is not None:
-                rows.append((label, f"{block['delta_s']:.3f} s"))
+    if summary.messages is not None:
+        rows.append(("messages sent", summary.messages.sent))
+    if summary.sync is not None and summary.sync.delta_s is not None:
+        rows.append(("sync delay", f"{summary.sync.delta_s:.3f} s"))
     rows.append(("run directory", str(out)))
     for k, v in rows:
         table.add_row(k, str(v))
@@ -52,19 +50,15 @@ def register(app: typer.Typer) -> None:
         set_: list[str] = typer.Option([], "--set", help="Override key.path=value (repeatable)."),
         as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout instead of a table."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
-        force: bool = typer.Option(False, "--force", help="Reuse a non-empty --out: remove the run files it holds first."),
-        parquet: bool = typer.Option(False, "--parquet", help="Also write the tables as NAME.parquet (smaller, faster to load as DataFrames)."),
     ) -> None:
         """Simulate a scenario and write scenario.yaml, summary.json, metrics.csv, robots.csv, tof.npz."""
         from ..scenario import load_scenario
-        from .outdir import prepare_run_dir
         from ..scenario.budget import check_budget
         from ..pipeline.simulation import simulate
 
         scenario = load_scenario(file, overrides=set_, seed=seed)
         check_budget(scenario, str(file) if file is not None else "<defaults>")  # events and memory, before anything
         out_dir = out if out is not None else default_run_dir(scenario.name, scenario.seed)
-        prepare_run_dir(out_dir, force)  # before simulating: a refused --out costs nothing
         console = Console(stderr=True)
         if quiet or as_json:
             result = simulate(scenario)
@@ -80,11 +74,7 @@ def register(app: typer.Typer) -> None:
 
                 result = simulate(scenario, progress=progress)
         result.write(out_dir)
-        if parquet:
-            from ..report.frames import write_parquet
-
-            write_parquet(out_dir, keep_csv=True)
         if as_json:
-            typer.echo(json.dumps(result.summary, indent=2))
+            typer.echo(result.summary.dumps(), nl=False)
         else:
             Console().print(summary_table(result.summary, out_dir))

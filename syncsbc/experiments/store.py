@@ -21,12 +21,12 @@ import csv
 import fcntl
 import io
 import json
-import math
 import os
 import time
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
+from ..core.jsonable import jsonable
 from ..errors import UserError
 
 RESULTS = "results.jsonl"
@@ -37,17 +37,6 @@ LOCK = ".lock"
 
 #: Least time between two rewrites of summary.csv while a sweep runs, seconds.
 CSV_INTERVAL_S = 1.0
-
-
-def jsonable(value: Any) -> Any:
-    """``value`` with NaN and infinities as None, so every line is strict JSON."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    return value
 
 
 def extract(summary: dict[str, Any], path: str) -> Any:

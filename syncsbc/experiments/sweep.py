@@ -322,7 +322,7 @@ def run_spec(spec: RunSpec) -> dict[str, Any]:
         "overrides": list(spec.overrides),
         "params": spec.params,
         "seed": spec.seed,
-        "summary": result.summary,
+        "summary": result.summary.to_json(),
         "wall_time_s": round(time.perf_counter() - started, 6),
         "code_version": code_version(),
     }

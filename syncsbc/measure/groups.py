@@ -10,12 +10,12 @@ The nominal radius is used: per-robot radii, occlusion and faults are ignored he
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
+
+from .summary import GroupsBlock
 
 
 def group_count(positions: np.ndarray, radius_m: float) -> int:
@@ -42,16 +42,14 @@ def group_series(robots: np.ndarray, n_robots: int, radius_m: float) -> tuple[np
     return blocks[:, 0, 0], counts
 
 
-def groups_block(times: np.ndarray, counts: np.ndarray, radius_m: float, since_s: float | None) -> dict[str, Any]:
+def groups_block(times: np.ndarray, counts: np.ndarray, radius_m: float, since_s: float | None) -> GroupsBlock:
     """summary.json's ``groups`` block: over the samples at or after ``since_s`` (t_GT; the whole run
     when None) the mean and largest group count, the count at the last sample and the fraction of
     samples with more than one group."""
     start = 0.0 if since_s is None else float(since_s)
     sel = counts[times >= start]
-    block: dict[str, Any] = {"radius_m": float(radius_m), "since_s": start, "samples": int(len(sel))}
+    block = GroupsBlock(radius_m=float(radius_m), since_s=start, samples=int(len(sel)))
     if len(sel):
-        block.update(mean=float(sel.mean()), max=int(sel.max()), final=int(sel[-1]),
-                     split_fraction=float((sel > 1).mean()))
-    else:
-        block.update(mean=None, max=None, final=None, split_fraction=None)
+        block.mean, block.max, block.final = float(sel.mean()), int(sel.max()), int(sel[-1])
+        block.split_fraction = float((sel > 1).mean())
     return block

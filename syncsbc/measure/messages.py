@@ -17,6 +17,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..core.message_events import DELIVER, REASONS, SEND
+from .summary import MessagesBlock, load
 
 Columns = Mapping[str, Any]  #: a journal's columns (see the module docstring)
 
@@ -74,6 +75,11 @@ def summarize(cols: Columns, duration_s: float, n_robots: int) -> dict[str, Any]
         for c in sorted(range(len(names)), key=names.__getitem__)
     }
     return out
+
+
+def messages_block(cols: Columns, duration_s: float, n_robots: int) -> MessagesBlock:
+    """:func:`summarize` as the typed ``messages`` block of :class:`~syncsbc.measure.summary.Summary`."""
+    return load(MessagesBlock, summarize(cols, duration_s, n_robots))
 
 
 def sends(cols: Columns) -> tuple[np.ndarray, list[str], np.ndarray]:

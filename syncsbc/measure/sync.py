@@ -25,6 +25,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from ..core.jsonable import jsonable
 from .summary import SyncBlock, SyncSegment
 
 
@@ -59,16 +60,6 @@ def ever_before(times: np.ndarray, values: np.ndarray, target: np.ndarray, t_max
     return bool(np.any(match & (times < t_max)))
 
 
-def _nan_to_none(x: Any) -> Any:
-    if isinstance(x, float) and math.isnan(x):
-        return None
-    if isinstance(x, np.ndarray):
-        return [_nan_to_none(float(v)) for v in x]
-    if isinstance(x, dict):
-        return {k: _nan_to_none(v) for k, v in x.items()}
-    return x
-
-
 @dataclass(frozen=True)
 class SyncMetrics:
     """Synchronization of one stable interval. Times in seconds; NaN where undefined."""
@@ -95,7 +86,7 @@ class SyncMetrics:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready (arrays as lists, NaN as None): the ``sync`` block of summary.json."""
-        return {k: _nan_to_none(v) for k, v in asdict(self).items()}
+        return jsonable(asdict(self))
 
 
 def _count(kinds: Sequence[str], mask: np.ndarray) -> dict[str, int]:

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..measure.convergence import segments_converged_mask
 from ..measure.metrics import METRIC_NAMES
+from ..measure.summary import SegmentBlock, Summary, Switch
 from ..scenario import Scenario
 from .result import RunResult, Segment
 
@@ -98,23 +99,23 @@ class Recorder:
         robots = np.concatenate(self._robot_blocks) if self._robot_blocks else np.empty((0, 9))
         tof = self._tof_streams()
         first = self.segments[0]
-        summary = {
-            "name": sc.name,
-            "seed": sc.seed,
-            "robots": self.n,
-            "duration_s": sc.duration_s,
-            "wall_time_s": round(wall_time_s, 6),
-            "real_time_factor": round(sc.duration_s / wall_time_s, 3) if wall_time_s > 0 else None,
-            "behavior": first.behavior,
-            "controller": first.controller,
-            "t_gt_s": first.t_gt_s,
-            "arena_w_m": world.width_m,
-            "arena_h_m": world.height_m,
-            "segments": [s.as_dict() for s in self.segments],
-            "switches": [
-                {"time_s": float(s.time_s), "robot": int(s.robot), "step": int(s.step)}
+        summary = Summary(
+            name=sc.name,
+            seed=sc.seed,
+            robots=self.n,
+            duration_s=sc.duration_s,
+            wall_time_s=round(wall_time_s, 6),
+            real_time_factor=round(sc.duration_s / wall_time_s, 3) if wall_time_s > 0 else None,
+            behavior=first.behavior,
+            controller=first.controller,
+            t_gt_s=first.t_gt_s,
+            arena_w_m=world.width_m,
+            arena_h_m=world.height_m,
+            segments=[SegmentBlock(**s.as_dict()) for s in self.segments],
+            switches=[
+                Switch(time_s=float(s.time_s), robot=int(s.robot), step=int(s.step))
                 for s in switches
                 if s.time_s > 0 or s.step > 0
             ],
-        }
+        )
         return RunResult(scenario=sc, summary=summary, metrics=metrics, robots=robots, tof=tof, segments=list(self.segments))

@@ -19,15 +19,14 @@ prediction seed; ``replay_agreement(doc)`` re-runs it in the harness.
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 import json
-import math
 import sys
 from typing import Any
 
 import numpy as np
 
+from syncsbc.core.jsonable import jsonable as to_jsonable  # the project's one rule for JSON values
 from syncsbc.protocols.base import Message, MessageReceived, PredictionReady, Protocol, Started, TimerFired
 
 
@@ -42,28 +41,6 @@ def load_qualname(ref: str) -> Any:
     for part in attr.split("."):
         obj = getattr(obj, part)
     return obj
-
-
-def to_jsonable(value: Any) -> Any:
-    """Plain JSON types: tuples, lists, sets and arrays as lists; floats kept exact (repr round-trips)."""
-    if isinstance(value, (bool, str)) or value is None:
-        return value
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        f = float(value)
-        return f if math.isfinite(f) else repr(f)
-    if isinstance(value, np.ndarray):
-        return [to_jsonable(v) for v in value.tolist()]
-    if isinstance(value, (frozenset, set)):
-        return [to_jsonable(v) for v in sorted(value)]
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if dataclasses.is_dataclass(value):
-        return {f.name: to_jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    return repr(value)
 
 
 def _tuples(value: Any) -> Any:
