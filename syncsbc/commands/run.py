@@ -50,15 +50,19 @@ def register(app: typer.Typer) -> None:
         set_: list[str] = typer.Option([], "--set", help="Override key.path=value (repeatable)."),
         as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout instead of a table."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+        force: bool = typer.Option(False, "--force", help="Reuse a non-empty --out: remove the run files it holds first."),
+        parquet: bool = typer.Option(False, "--parquet", help="Also write the tables as NAME.parquet (smaller, faster to load as DataFrames)."),
     ) -> None:
         """Simulate a scenario and write scenario.yaml, summary.json, metrics.csv, robots.csv, tof.npz."""
         from ..scenario import load_scenario
+        from .outdir import prepare_run_dir
         from ..scenario.budget import check_budget
         from ..pipeline.simulation import simulate
 
         scenario = load_scenario(file, overrides=set_, seed=seed)
         check_budget(scenario, str(file) if file is not None else "<defaults>")  # events and memory, before anything
         out_dir = out if out is not None else default_run_dir(scenario.name, scenario.seed)
+        prepare_run_dir(out_dir, force)  # before simulating: a refused --out costs nothing
         console = Console(stderr=True)
         if quiet or as_json:
             result = simulate(scenario)
@@ -74,6 +78,10 @@ def register(app: typer.Typer) -> None:
 
                 result = simulate(scenario, progress=progress)
         result.write(out_dir)
+        if parquet:
+            from ..report.frames import write_parquet
+
+            write_parquet(out_dir, keep_csv=True)
         if as_json:
             typer.echo(result.summary.dumps(), nl=False)
         else:

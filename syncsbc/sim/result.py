@@ -51,6 +51,43 @@ class RunResult:
         """One column of the metric samples by name (see METRICS_COLUMNS)."""
         return self.metrics[:, METRICS_COLUMNS.index(name)]
 
+    @property
+    def frames(self):
+        """The run's tables as pandas DataFrames without writing files (``metrics``, ``robots``, ``messages``,
+        ``beliefs``; see :class:`syncsbc.report.frames.Frames`): the columns of the files, numbers at full
+        precision (the files round them to their printed digits)."""
+        from ..core.frames import array_frame
+
+        frames = getattr(self, "_frames", None)
+        if frames is None:
+            frames = self._frames = _Frames({
+                "metrics": lambda: array_frame(METRICS_COLUMNS, self.metrics),
+                "robots": lambda: array_frame(ROBOTS_COLUMNS, self.robots),
+                "messages": lambda: self._extra_frame("messages.csv"),
+                "beliefs": lambda: self._extra_frame("beliefs.csv"),
+            })
+        return frames
+
+    def _extra_frame(self, name: str):
+        """An extra file as a DataFrame: bytes parsed; a journal writer's rows taken from the journal itself."""
+        from ..core.frames import read_frame, records_frame
+
+        data = self.extra_files.get(name)
+        if data is None:
+            return None
+        if not callable(data):
+            return read_frame(bytes(data))
+        owner = getattr(data, "__self__", None)
+        if name == "messages.csv" and hasattr(owner, "rows") and hasattr(owner, "write_csv"):
+            from ..core.columns import MESSAGES_COLUMNS
+
+            return records_frame(MESSAGES_COLUMNS, owner.rows())
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:  # any other writer: through a scratch file
+            data(Path(tmp) / name)
+            return read_frame(Path(tmp) / name)
+
     def write(self, out_dir: str | Path) -> Path:
         """Write the run directory; returns its path. Files: see docs/results.md."""
         out = Path(out_dir)
@@ -71,6 +108,20 @@ class RunResult:
                 (out / name).write_bytes(data)
         (out / "summary.json").write_text(self.summary.dumps(), encoding="utf-8")
         return out
+
+
+class _Frames:
+    """Tables as DataFrames, each built on first use (the same attributes as syncsbc.report.frames.Frames)."""
+
+    def __init__(self, loaders):
+        self._loaders, self._cache = loaders, {}
+
+    def __getattr__(self, name: str):
+        if name.startswith("_") or name not in self._loaders:
+            raise AttributeError(name)
+        if name not in self._cache:
+            self._cache[name] = self._loaders[name]()
+        return self._cache[name]
 
 
 _METRIC_FMT = ["%.4f"] + ["%.6g"] * len(METRIC_NAMES) + ["%d"]
