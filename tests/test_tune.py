@@ -72,6 +72,16 @@ def test_tiny_study_writes_a_loadable_override_and_a_rerun_continues(tmp_path, c
     assert len(study.trials) == 4 and all(t.state.name == "COMPLETE" for t in study.trials)
     assert study.best_value == json.loads((out / "tune.json").read_text())["strategies"]["sample_hold"]["best_value"]
 
+    # the result table (not --quiet; nothing left to run) names the best parameters, whole, though piped
+    with pytest.raises(SystemExit) as exc:
+        main(["tune", str(path), "--out", str(out), "--trials", "4"])
+    assert exc.value.code == 0
+    table = capsys.readouterr().out
+    best_params = json.loads((out / "tune.json").read_text())["strategies"]["sample_hold"]["best_params"]
+    for name in best_params:
+        assert name in table
+    assert "…" not in table and max(len(line) for line in table.splitlines()) > 80
+
 
 @pytest.mark.parametrize("url, fragment", [
     ("sqlite:////nonexistent-dir/sub/x.db", "cannot open sqlite:////nonexistent-dir/sub/x.db"),

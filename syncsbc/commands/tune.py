@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import typer
@@ -57,14 +58,18 @@ def register(app: typer.Typer) -> None:
                 results = run_tune(plan, out_dir, executor, storage=rdb, trials=budget, progress=progress)
         if not quiet:
             table = Table(title=f"tune {plan.name} -> {out_dir}")
-            for column in ("strategy", "trials", "objective (s)", "late mean (s)", "early", "missed", "override file"):
-                table.add_column(column)
+            for column in ("strategy", "trials", "objective (s)", "late mean (s)", "early", "missed", "best parameters", "override file"):
+                table.add_column(column, no_wrap=column != "best parameters", overflow="fold")
             for r in results:
                 a = r.attrs
+                params = "\n".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in sorted(r.best_params.items()))
                 table.add_row(r.strategy, str(r.finished), "-" if r.best_value is None else f"{r.best_value:.3f}",
                               "-" if a.get("late_mean_s") is None else f"{a['late_mean_s']:.2f}",
-                              f"{a.get('early_fraction', 0):.0%}", f"{a.get('missed_fraction', 0):.0%}", Path(r.override_file).name if r.override_file else "-")
-            Console().print(table)
+                              f"{a.get('early_fraction', 0):.0%}", f"{a.get('missed_fraction', 0):.0%}", params or "-",
+                              Path(r.override_file).name if r.override_file else "-")
+            # Piped output is not a terminal: rich would squeeze the table into 80 columns and cut cells short.
+            out_console = Console() if sys.stdout.isatty() else Console(width=max(100, Console(width=10_000).measure(table).maximum))
+            out_console.print(table)
         if any(r.best_value is None for r in results):
             console.print("[bold red]some strategies have no completed trial[/] (see tune.json)", highlight=False)
             raise typer.Exit(1)

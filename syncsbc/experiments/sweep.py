@@ -190,8 +190,10 @@ def _one_line(exc: ValidationError) -> str:
 
 
 def _check_keys(run_set: RunSet, extra: list[str], source: str) -> None:
-    """Every key is set by one section only, and no key is a prefix of another (order would matter)."""
-    keys = list(run_set.set) + run_set.varied_keys() + [".".join(parse_override(o)[0]) for o in extra]
+    """Every key is set by one section only, and no key is a prefix of another (order would matter); a
+    command-line ``--set`` of a key the file's ``set:`` has replaces that entry."""
+    extra_keys = [".".join(parse_override(o)[0]) for o in extra]
+    keys = [k for k in run_set.set if k not in extra_keys] + run_set.varied_keys() + extra_keys
     seen: set[str] = set()
     for key in keys:
         if key == "seed":
@@ -244,7 +246,8 @@ def expand(run_set: RunSet, base_dir: Path, extra_overrides: list[str] = (), sou
     _check_keys(run_set, extra, source)
     count_runs(run_set, source)
     base = base_dir / run_set.scenario
-    fixed = [format_override(k, v) for k, v in run_set.set.items()] + extra
+    extra_keys = {".".join(parse_override(o)[0]) for o in extra}  # --set wins over the file's set:
+    fixed = [format_override(k, v) for k, v in run_set.set.items() if k not in extra_keys] + extra
     specs: list[RunSpec] = []
     seen: set[str] = set()
     for params in points(run_set):
