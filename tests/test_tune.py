@@ -29,7 +29,7 @@ def tune(args, capsys):
 
 
 def segment(t_gt, delays, t_end=20.0):
-    return {"t_gt": t_gt, "t_end": t_end, "formation_delay_s": delays}
+    return {"t_gt_s": t_gt, "t_end": t_end, "formation_delay_s": delays}
 
 
 def test_belief_cost_charges_late_early_and_missing_beliefs():

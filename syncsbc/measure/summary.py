@@ -28,9 +28,6 @@ from ..errors import UserError
 
 B = TypeVar("B")
 
-#: The key the synchronization blocks write t_GT under.
-T_GT_KEY = "t_gt"
-
 
 def _omit() -> Any:
     """A field left out of the file while it is None."""
@@ -226,11 +223,7 @@ class SyncSegment(_Block):
         if not self.measured:
             return {"behavior": self.behavior, "start_s": jsonable(self.start_s), "t_gt_s": None,
                     "concluded": int(self.concluded), "n_robots": int(self.n_robots), "delta_s": jsonable(self.delta_s)}
-        out = {}
-        for f in dataclasses.fields(self):
-            key = T_GT_KEY if f.name == "t_gt_s" else f.name
-            out[key] = _to_json(getattr(self, f.name))
-        return out
+        return {f.name: _to_json(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
     def to_json(self) -> dict[str, Any]:
         return self._fields_json()
@@ -316,7 +309,8 @@ def dumps(summary: Summary) -> str:
 
 
 def _legacy(data: dict[str, Any]) -> dict[str, Any]:
-    """Accept the key older files wrote t_GT under in measured sync blocks (``t_gt``)."""
+    """Accept the key files written before t_GT was ``t_gt_s`` everywhere used in measured sync blocks
+    (``t_gt``), so older run directories and results stores still load."""
     sync = data.get("sync")
     if not isinstance(sync, dict):
         return data
