@@ -3,7 +3,8 @@
 One figure per experiment, mirroring the paper's: Stage-1 delay per strategy x behavior, Stage-2 Delta
 and messages per method x behavior, Delta per radius x size, Delta per switch, anomaly likelihood over
 time per robot, and Delta/messages against the network parameter for our own experiments. Bars and
-points are means over seeds with standard-error whiskers.
+points are means over seeds, each labelled with its n, with standard-error whiskers where n > 1; every
+x axis is labelled.
 """
 
 from __future__ import annotations
@@ -28,15 +29,32 @@ def _plt():
     return plt
 
 
-def _bars(ax, groups: list[str], series: dict[str, list[Stat]], ylabel: str) -> None:
-    """Grouped bars: one group per x label, one bar per series, mean with s.e. whiskers."""
+def _yerr(stats: list[Stat]) -> list[float] | None:
+    """Standard-error whiskers where a mean has n > 1 (one run has no spread to show); None if none has."""
+    ses = [s.se if s.n > 1 and s.se is not None and np.isfinite(s.se) else 0.0 for s in stats]
+    return ses if any(ses) else None
+
+
+def _n_labels(ax, xs, stats: list[Stat]) -> None:
+    """Write each bar's or point's n just above it."""
+    for x, st in zip(xs, stats):
+        if st.n and st.mean is not None and np.isfinite(st.mean):
+            ax.annotate(f"n={st.n}", (x, st.mean), textcoords="offset points", xytext=(0, 3), ha="center",
+                        fontsize=6, color="0.3")
+
+
+def _bars(ax, groups: list[str], series: dict[str, list[Stat]], ylabel: str, xlabel: str) -> None:
+    """Grouped bars: one group per x label, one bar per series, mean with s.e. whiskers (n > 1), n written."""
     width = 0.8 / max(len(series), 1)
     x = np.arange(len(groups))
     for k, (name, stats) in enumerate(series.items()):
         means = [s.mean if s.n else np.nan for s in stats]
-        ses = [s.se if s.n else 0.0 for s in stats]
-        ax.bar(x + (k - (len(series) - 1) / 2) * width, means, width, yerr=ses, capsize=3, label=name)
+        xs = x + (k - (len(series) - 1) / 2) * width
+        yerr = _yerr(stats)
+        ax.bar(xs, means, width, yerr=yerr, capsize=3 if yerr else 0, label=name)
+        _n_labels(ax, xs, stats)
     ax.set_xticks(x, groups)
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=8)
     ax.grid(axis="y", alpha=0.3)
@@ -57,18 +75,29 @@ def _two_key(res: Result, measure: str) -> tuple[list[str], dict[str, list[Stat]
 
 def figure(res: Result, out: Path) -> Path | None:
     """Draw the experiment's figure to ``out`` (PNG); None when it has no runs."""
+    fig = draw_figure(res)
+    if fig is None:
+        return None
+    plt = _plt()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def draw_figure(res: Result):
+    """The experiment's matplotlib Figure, or None when it has no runs (or, for anomaly, no kept run directory)."""
     if not res.runs:
         return None
     plt = _plt()
     kind = res.experiment.figure
     if kind == "anomaly":
-        return _anomaly_figure(res, out, plt)
+        return _anomaly_figure(res, plt)
     if kind == "switching":
         fig, ax = plt.subplots(figsize=(6, 3.5))
         tab = table(res.runs, ["protocol.stack"], functions(MEASURES["switching"]))
         stacks = [g[0] for g in tab]
         _bars(ax, stacks, {f"switch {k}": [tab[(s,)][f"delta_switch_{k}"] for s in stacks] for k in (1, 2)},
-              "Delta per switch (s)")
+              "Delta per switch (s)", "protocol stack")
         ax.set_yscale("symlog", linthresh=0.1)
     elif kind == "size_radius":
         stacks = list(dict.fromkeys(stack_of(r) for r in res.runs))
@@ -82,8 +111,10 @@ def figure(res: Result, out: Path) -> Path | None:
                 ax = axes[row][col]
                 for n in dict.fromkeys(g[0] for g in tab):
                     pts = [(g[1], v[m]) for g, v in tab.items() if g[0] == n]
-                    ax.errorbar([p[0] for p in pts], [p[1].mean for p in pts], yerr=[p[1].se for p in pts],
-                                marker="o", capsize=3, label=f"{n} robots")
+                    yerr = _yerr([p[1] for p in pts])
+                    ax.errorbar([p[0] for p in pts], [p[1].mean for p in pts], yerr=yerr,
+                                marker="o", capsize=3 if yerr else 0, label=f"{n} robots")
+                    _n_labels(ax, [p[0] for p in pts], [p[1] for p in pts])
                 ax.set_title(stack, fontsize=9)
                 ax.set_xlabel("radio radius (m)")
                 ax.set_ylabel(msgs.label if row else "Delta (s; never concluded: to the end)")
@@ -92,17 +123,19 @@ def figure(res: Result, out: Path) -> Path | None:
     else:
         measures = ["formation_error"] if kind == "stage1" else ["delta", "msgs_until_conv"]
         fig, axes = plt.subplots(1, len(measures), figsize=(5.5 * len(measures), 3.5), squeeze=False)
+        keys = res.sweep.param_keys[:2]
+        xlabel = keys[1] if len(keys) >= 2 else "experiment"
         for ax, m in zip(axes[0], measures):
             groups, series = _two_key(res, m)
-            _bars(ax, groups, series, MEASURES[kind][m].label)
+            _bars(ax, groups, series, MEASURES[kind][m].label, xlabel)
     fig.suptitle(res.experiment.title, fontsize=10)
+    fig.text(0.99, 0.005, "n: runs per mean; whiskers: standard error (none where n = 1)", ha="right", va="bottom",
+             fontsize=7, color="0.35")
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return fig
 
 
-def _anomaly_figure(res: Result, out: Path, plt) -> Path | None:
+def _anomaly_figure(res: Result, plt):
     runs = [r for r in res.runs if r.dir is not None]
     if not runs:
         return None
@@ -121,9 +154,7 @@ def _anomaly_figure(res: Result, out: Path, plt) -> Path | None:
         ax.grid(alpha=0.3)
     fig.suptitle(res.experiment.title + " (grey: normal robots)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return fig
 
 
 def _shown(path: Path) -> str:

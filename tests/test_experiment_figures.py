@@ -1,0 +1,43 @@
+"""The experiment figures: every x axis labelled, n written on every bar, no whiskers for n = 1."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+
+from syncsbc.experiments import measures, registry, runner
+from syncsbc.experiments.report import draw_figure
+
+
+def _run(stack, behavior, delta, seed=0):
+    summary = {"t_gt_s": 20.0, "sync": {"delta_s": delta, "n_robots": 8, "concluded": 8,
+                                        "messages_until_convergence": {"gossip": 40}}}
+    return measures.Run({"params": {"protocol.stack": stack, "behavior.schedule.0.controller": behavior},
+                         "summary": summary, "seed": seed}, {"duration_s": 120}, None)
+
+
+def _result(runs):
+    sweep = SimpleNamespace(param_keys=["protocol.stack", "behavior.schedule.0.controller"])
+    return runner.Result(registry.EXPERIMENTS["stage2"], sweep, Path("."), runs)
+
+
+def _errorbars(fig):
+    return [c for ax in fig.axes for c in ax.containers if getattr(c, "errorbar", None) is not None and c.errorbar.lines[2]]
+
+
+def test_one_run_per_bar_has_no_whiskers_and_says_n_1():
+    fig = draw_figure(_result([_run("esb", "A1", 1.0), _run("esi", "A1", 2.0)]))
+    for ax in fig.axes:
+        assert ax.get_xlabel() == "behavior.schedule.0.controller"
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert texts.count("n=1") >= 2
+    assert not _errorbars(fig)
+
+
+def test_several_runs_per_bar_get_whiskers_and_their_n():
+    runs = [_run("esb", "A1", d, seed=i) for i, d in enumerate((1.0, 2.0, 3.0))] + [_run("esi", "A1", 2.0)]
+    fig = draw_figure(_result(runs))
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert "n=3" in texts and "n=1" in texts
+    assert _errorbars(fig)
+    assert any("n: runs per mean" in t.get_text() for t in fig.texts)
