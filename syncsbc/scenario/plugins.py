@@ -32,6 +32,10 @@ from syncsbc.protocols.registry import STACKS, canonical_name
 ENTRY_POINT_GROUP = "syncsbc.protocols"
 
 
+#: Most values (nested ones counted) ``protocol.params`` may hold.
+MAX_PARAM_VALUES = 10_000
+
+
 class PluginError(ValueError):
     """A protocol reference that cannot be used; the message is one line."""
 
@@ -130,6 +134,16 @@ def check_params(cls: type[Protocol], params: dict[str, Any], n_classes: int = 3
     Constructors that take ``**kwargs`` are also tried once (robot 0) so that the class's own checks
     speak; their TypeError or ValueError becomes a PluginError.
     """
+    count, stack = 0, [params]
+    while stack:  # keyword arguments are small: a huge value is a mistake or an expanded alias bomb
+        node = stack.pop()
+        count += 1
+        if count > MAX_PARAM_VALUES:
+            raise PluginError(f"params: more than {MAX_PARAM_VALUES} values in all")
+        if isinstance(node, dict):
+            stack.extend(node.values())
+        elif isinstance(node, list):
+            stack.extend(node)
     try:
         signature = inspect.signature(cls.__init__)
     except (TypeError, ValueError):

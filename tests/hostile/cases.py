@@ -129,6 +129,9 @@ def scenario_cases() -> list[Case]:
         Case("deep-in-params", write("sc.yaml", _nest(5000)), v, says=("sc.yaml", "nest")),
         Case("alias-bomb", write("sc.yaml", _bomb()), v, says=("sc.yaml", "expands to more than")),
         Case("alias-bomb-in-params", files(**{"sc.yaml": _bomb_in_params(), "plug.py": PLUGIN}), v, says=("sc.yaml", "expands to more than")),
+        Case("params-100000-values", files(**{"sc.yaml": "include: base.yaml\nprotocol:\n  stack: plug:Good\n  params:\n    rounds: ["
+                                              + ", ".join(["1"] * 100000) + "]\n", "plug.py": PLUGIN}), v,
+             says=("sc.yaml", "protocol.params", "more than 10000")),
         Case("recursive-alias", write("sc.yaml", "a: &a [*a]\n"), v, says=("sc.yaml", "recursive alias")),
         Case("tag-binary", write("sc.yaml", "description: !!binary aGVsbG8=\n"), v, says=("sc.yaml", "!!binary")),
         Case("tag-python", write("sc.yaml", "description: !!python/object/apply:os.system [touch pwned]\n"), v, says=("sc.yaml", "python/object")),
