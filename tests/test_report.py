@@ -102,7 +102,7 @@ def test_rundir_reads_tables(run_dir):
     assert run.messages is None and run.beliefs is None
     assert run.segment_at(5.0)["controller"] == "C1"
     # The ring is in the builtin cyclic-pursuit bands once it is round (t = 4 s) and stays there.
-    assert run.summary["t_gt_s"] == pytest.approx(4.0)
+    assert run.summary.t_gt_s == pytest.approx(4.0)
 
 
 def test_rundir_messages_and_vector_beliefs(tmp_path):
@@ -294,3 +294,22 @@ def test_plot_shows_partition_sync_instants_and_delta(tmp_path):
     np.testing.assert_allclose(sorted(marks[:, 0]), [7.0, 7.0, 7.5, 8.0, 8.25])
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "partition" in legend and "t_GT" in legend
+
+
+def test_render_draws_no_ray_before_a_robots_first_reading(tmp_path):
+    run_dir = write_run(tmp_path / "ring", beliefs="columns")
+    # every robot's first ToF reading at 5 s (robots.csv holds a value from t = 0 regardless)
+    np.savez_compressed(run_dir / "tof.npz", **{k: v for i in range(5) for k, v in
+                                                ((f"time_s_{i}", np.array([5.0, 5.1])), (f"tof_m_{i}", np.array([0.3, 0.3])))})
+    out = render_gif(run_dir, tmp_path / "r.gif", max_frames=4, fps=5)
+    with Image.open(out) as im:
+        frames = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            frames.append(np.asarray(im.convert("RGB")).astype(int))
+    frames = [f[:-70] for f in frames]  # the arena: the colour legend takes the bottom 0.75 in (60 px at 80 dpi)
+    red = [((f[..., 0] > 180) & (f[..., 1] < 80) & (f[..., 2] < 80)).sum() for f in frames]
+    assert red[0] == 0 and red[-1] > 10  # robot 0's detecting ray only once it has read its sensor
+    green = np.array([0x2C, 0xA0, 0x2C])
+    last = frames[-1]
+    assert (np.abs(last - green).sum(axis=-1) < 40).sum() > 50  # bodies filled by b (cyclic pursuit) at the end
