@@ -23,6 +23,7 @@ running hears nothing); ``restart(keep_state)`` comes back with the same instanc
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any, Callable
 
 from ..protocols.base import (
@@ -41,6 +42,8 @@ from ..protocols.base import (
 from .actions import ProtocolError, belief_problem, delay_problem, message_problem, timer_name_problem
 from .clock import IDEAL, RobotClock
 from .scheduler import Scheduler
+
+_INF = float("inf")
 
 BeliefHook = Callable[[int, float, tuple], None]
 ViewHook = Callable[[int, float, Any], None]
@@ -173,28 +176,39 @@ class ProtocolHost:
         t = self._now()
         local = self._local(t)
         protocol = self.protocol
-        before = protocol.view() if self._observer is not None else None
+        observer = self._observer
+        before = protocol.view() if observer is not None else None
         actions = protocol.handle(local, event)
         if type(actions) is not list:
             raise ProtocolError(self.robot, local, event, f"handle() returned {type(actions).__name__}, not a list",
                                 actions=actions)
         changed = type(event) is PredictionReady
         for a in actions:
-            if isinstance(a, Broadcast):
-                problem = message_problem(a.message, self.robot)
-                if problem:
-                    raise ProtocolError(self.robot, local, event, problem, actions=actions)
+            kind = type(a)
+            # exact types first (the hot path), subclasses through isinstance
+            if kind is SetTimer or (kind is not Broadcast and isinstance(a, SetTimer)):
+                name, delay = a.name, a.delay_s
+                if type(name) is not str or not name or type(delay) is not float or not 0.0 <= delay < _INF:
+                    problem = timer_name_problem(a, name, True) or delay_problem(name, delay)
+                    if problem:
+                        raise ProtocolError(self.robot, local, event, problem, actions=actions)
+                    delay = float(delay)
+                d = self._delay(delay)
+                entry = _Timer(t + d)
+                self._timers[name] = entry
+                self.scheduler.call_later(d, partial(self._fire, name, entry))
+            elif kind is Broadcast or isinstance(a, Broadcast):
+                message = a.message
+                if not isinstance(message, Message) or message.sender != self.robot:
+                    raise ProtocolError(self.robot, local, event, message_problem(message, self.robot), actions=actions)
                 if self._check_message is not None:
-                    refused = self._check_message(a.message, self.robot)
+                    refused = self._check_message(message, self.robot)
                     if refused:
                         raise ProtocolError(self.robot, local, event, refused[1], check=refused[0], actions=actions)
-                self._broadcast(a.message)
-            elif isinstance(a, SetTimer):
-                self._set_timer(t, local, event, a, actions)
+                self._broadcast(message)
             elif isinstance(a, CancelTimer):
-                problem = timer_name_problem(a, a.name, False)
-                if problem:
-                    raise ProtocolError(self.robot, local, event, problem, actions=actions)
+                if type(a.name) is not str and timer_name_problem(a, a.name, False):
+                    raise ProtocolError(self.robot, local, event, timer_name_problem(a, a.name, False), actions=actions)
                 self._timers.pop(a.name, None)
             elif isinstance(a, InternalBeliefChanged):
                 problem = belief_problem(a, a.b, self.n_classes)
@@ -214,16 +228,6 @@ class ProtocolHost:
                 raise ProtocolError(self.robot, local, event, f"unknown action {a!r}", actions=actions)
         if changed and self._on_view is not None:
             self._on_view(self.robot, t, protocol.view())
-        if self._observer is not None:
-            self._observer(self.robot, local, event, actions, before, protocol.view())
+        if observer is not None:
+            observer(self.robot, local, event, actions, before, protocol.view())
         return actions
-
-    def _set_timer(self, t: float, local: float, event, a: SetTimer, actions: list) -> None:
-        name, delay = a.name, a.delay_s
-        problem = timer_name_problem(a, name, True) or delay_problem(name, delay)
-        if problem:
-            raise ProtocolError(self.robot, local, event, problem, actions=actions)
-        d = self._delay(float(delay))
-        entry = _Timer(t + d)
-        self._timers[name] = entry
-        self.scheduler.call_later(d, lambda: self._fire(name, entry))

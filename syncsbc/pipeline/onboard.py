@@ -2,10 +2,10 @@
 
 The kernel hands each batch of sensor reads to :meth:`Onboard.on_tof`. Windows that fall due in one
 batch are classified together; each prediction reaches its robot's protocol at the time of the
-window's last sample. The protocol's actions are carried out here: broadcasts go to the radio
-medium, timers become callbacks on the SimPy heap (in the robot's local time, so clock offset and
-drift apply), belief changes are logged and a synchronized belief can switch the robot's own
-controller (the ``on_sync`` port). Crashes stop a robot's radio, timers and motion (the ``halted``
+window's last sample. Each robot's protocol runs in a ``syncsbc.host.ProtocolHost`` that carries
+its actions out: broadcasts go to the radio medium, timers become callbacks on the SimPy heap (in the
+robot's local time, so clock offset and drift apply), belief changes are logged and a synchronized
+belief can switch the robot's own controller (the ``on_sync`` port). Crashes stop a robot's radio, timers and motion (the ``halted``
 port); a restart either keeps its protocol state or starts a fresh one.
 
 Onboard builds nothing: :func:`syncsbc.pipeline.build.build_onboard` makes its parts and wires it.
@@ -13,6 +13,7 @@ Onboard builds nothing: :func:`syncsbc.pipeline.build.build_onboard` makes its p
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -20,18 +21,8 @@ import simpy
 
 from ..net.faults import FaultTimeline
 from ..net.medium import Medium
-from ..protocols.base import (
-    Broadcast,
-    CancelTimer,
-    InternalBeliefChanged,
-    Message,
-    MessageReceived,
-    PredictionReady,
-    SetTimer,
-    Started,
-    SyncBeliefChanged,
-    TimerFired,
-)
+from ..host import ProtocolHost, RobotClock, SimPyScheduler
+from ..protocols.base import Message, MessageReceived, PredictionReady
 from .beliefs import BeliefLog
 
 
@@ -84,7 +75,9 @@ class Onboard:
         self.down = halted  #: the kernel's halted mask: robots that are crashed
         self.booted = np.zeros(n, dtype=bool)  #: the stack has received Started
         self.boot_times_s = np.asarray(boot_times_s, dtype=float)
-        self._timers: list[dict[str, object]] = [{} for _ in range(n)]
+        self.scheduler = SimPyScheduler(env)
+        #: each robot's protocol host: timers in its local time, the one action rule
+        self.hosts = [self._host(r, stack) for r, stack in enumerate(stacks)]
 
     # ------------------------------------------------------------------ start, faults
 
@@ -97,22 +90,22 @@ class Onboard:
 
     def _boot(self, robot: int) -> None:
         self.booted[robot] = True
-        self._dispatch(robot, Started())
+        self.hosts[robot].boot()
 
     def _crash(self, robot: int) -> None:
         self.down[robot] = True
         self.medium.set_crashed(robot, True)
-        self._timers[robot].clear()
+        self.hosts[robot].crash()
         self.classifier.reset(np.array([robot]))
         self.log.event(self.env.now, robot, "crash")
 
     def _restart(self, robot: int, keep_state: bool) -> None:
         self.down[robot] = False
         self.medium.set_crashed(robot, False)
-        if not keep_state:
-            self.stacks[robot] = self._new_stack(robot)
         self.log.event(self.env.now, robot, "restart")
-        self._dispatch(robot, Started())
+        host = self.hosts[robot]
+        host.restart(keep_state)
+        self.stacks[robot] = host.protocol
 
     # ------------------------------------------------------------------ inputs
 
@@ -142,39 +135,20 @@ class Onboard:
         ev = self.env.timeout(max(0.0, t_s - self.env.now))
         ev.callbacks.append(lambda _ev: fn())
 
+    def _host(self, robot: int, stack) -> ProtocolHost:
+        """Robot ``robot``'s host: SimPy time, its fault-timeline clock, the medium, the belief log."""
+        return ProtocolHost(
+            stack, scheduler=self.scheduler, broadcast=partial(self.medium.broadcast, robot),
+            clock=RobotClock(self.faults.offset_s[robot], self.faults.drift_ppm[robot]),
+            factory=self._new_stack, on_sync=self._sync_changed, on_view=self._log_view,
+        )
+
+    def _log_view(self, robot: int, t_s: float, view) -> None:
+        self.log.record(t_s, robot, view)
+
     def _dispatch(self, robot: int, event) -> None:
-        if self.down[robot] or not self.booted[robot]:
-            return
-        now_local = self.faults.local_time(robot, self.env.now)
-        actions = self.stacks[robot].handle(now_local, event)
-        changed = isinstance(event, PredictionReady)
-        for a in actions:
-            if isinstance(a, Broadcast):
-                self.medium.broadcast(robot, a.message)
-            elif isinstance(a, SetTimer):
-                self._set_timer(robot, a.name, a.delay_s)
-            elif isinstance(a, CancelTimer):
-                self._timers[robot].pop(a.name, None)
-            elif isinstance(a, InternalBeliefChanged):
-                changed = True
-            elif isinstance(a, SyncBeliefChanged):
-                changed = True
-                self._sync_changed(robot, a.s)
-        if changed:
-            self.log.record(self.env.now, robot, self.stacks[robot].view())
+        self.hosts[robot].handle(event)
 
-    def _set_timer(self, robot: int, name: str, delay_local_s: float) -> None:
-        token = object()
-        self._timers[robot][name] = token
-        delay = self.faults.global_delay(robot, max(0.0, float(delay_local_s)))
-
-        def fire(_ev, robot=robot, name=name, token=token) -> None:
-            if self._timers[robot].get(name) is token:
-                del self._timers[robot][name]
-                self._dispatch(robot, TimerFired(name))
-
-        self.env.timeout(delay).callbacks.append(fire)
-
-    def _sync_changed(self, robot: int, s: tuple[bool, ...]) -> None:
+    def _sync_changed(self, robot: int, t_s: float, s: tuple[bool, ...]) -> None:
         on = [self.classes[k] for k, bit in enumerate(s) if bit]
-        self._on_sync(robot, on[0] if len(on) == 1 else None, self.env.now)
+        self._on_sync(robot, on[0] if len(on) == 1 else None, t_s)
