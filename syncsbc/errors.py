@@ -24,6 +24,26 @@ class RunFailure(Exception):
     """
 
 
+class ProtocolCrash(RunFailure):
+    """A protocol raised while handling an event in a run: which robot, when, on what, and the error.
+
+    ``robot``; ``t_s`` the simulated (global) time and ``local_s`` the robot's local time, seconds;
+    ``event`` the event being handled; ``error`` the exception it raised (also ``__cause__``).
+    """
+
+    def __init__(self, robot: int, t_s: float, local_s: float, event: object, error: BaseException):
+        self.robot, self.t_s, self.local_s, self.event, self.error = robot, t_s, local_s, event, error
+        what = type(event).__name__
+        message = getattr(event, "message", None)
+        if message is not None:
+            what += f" ({getattr(message, 'kind', type(message).__name__)} from robot {getattr(message, 'sender', '?')})"
+        elif getattr(event, "name", None) is not None:
+            what += f" ({event.name})"
+        reason = " ".join(str(error).split()) or type(error).__name__
+        super().__init__(f"robot {robot}'s protocol raised {type(error).__name__} at t={t_s:.6g} s "
+                         f"(local {local_s:.6g} s) handling {what}: {reason} (--debug shows the traceback)")
+
+
 class MissingExtra(UserError):
     """A feature whose optional dependencies are not installed; the message names the extra to install."""
 

@@ -39,6 +39,7 @@ from ..protocols.base import (
     SyncBeliefChanged,
     TimerFired,
 )
+from ..errors import ProtocolCrash
 from .actions import ProtocolError, belief_problem, delay_problem, message_problem, timer_name_problem
 from .clock import IDEAL, RobotClock
 from .scheduler import Scheduler
@@ -178,7 +179,10 @@ class ProtocolHost:
         protocol = self.protocol
         observer = self._observer
         before = protocol.view() if observer is not None else None
-        actions = protocol.handle(local, event)
+        try:
+            actions = protocol.handle(local, event)
+        except Exception as exc:  # the run ends with one line naming robot, time and event (cli)
+            raise ProtocolCrash(self.robot, t, local, event, exc) from exc
         if type(actions) is not list:
             raise ProtocolError(self.robot, local, event, f"handle() returned {type(actions).__name__}, not a list",
                                 actions=actions)
