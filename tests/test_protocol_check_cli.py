@@ -50,6 +50,8 @@ def test_invalid_protocol_exits_1_with_a_replayable_counterexample(tmp_path, mon
     assert saved["protocol"] == "leaky:Leaky" and saved["events"]
     replayed = subprocess.run(
         [sys.executable, "-m", "syncsbc.testing.replay", str(tmp_path / "cx" / "Leaky-isolated.json")],
-        capture_output=True, text=True, env={"PYTHONPATH": str(tmp_path), "PATH": ""}, check=True,
+        capture_output=True, text=True, env={"PYTHONPATH": str(tmp_path), "PATH": ""},
     )
+    assert replayed.returncode == 1, replayed.stderr  # the replayed schedule still fails
     assert "Started()" in replayed.stdout
+    assert "FAIL isolated: robot" in replayed.stdout and "schedule" in replayed.stdout

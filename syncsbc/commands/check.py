@@ -1,7 +1,8 @@
 """``syncsbc check [NAME|module:Class]``: run the protocol conformance checks.
 
-Exit 0 when every check passes, 1 when one fails (its shrunk counterexample is printed as a
-replayable JSON event list), 2 on a usage error (unknown protocol, bad option).
+Every check runs and reports on its own. Exit 0 when every check passes, 1 when one fails (its
+shrunk counterexample is printed as replayable JSON: the robot's events and the whole schedule),
+2 on a usage error (unknown protocol, bad option).
 """
 
 from __future__ import annotations
@@ -26,8 +27,11 @@ def register(app: typer.Typer) -> None:
         classes: int = typer.Option(3, "--classes", help="Number of behavior classes M."),
         robots: int = typer.Option(3, "--robots", help="Robots driven by each schedule."),
         save: Path = typer.Option(None, "--save", help="Also write failing counterexamples as JSON into this folder."),
+        fail_fast: bool = typer.Option(False, "--fail-fast", help="Stop at the first check that fails."),
+        shrink: bool = typer.Option(True, "--shrink/--no-shrink", help="Shrink counterexamples (--no-shrink: faster, longer ones)."),
     ) -> None:
-        """Check a protocol: deterministic, isolated, well formed, sizes declared, its own invariants, agreement."""
+        """Check a protocol: deterministic, isolated, well formed, sizes declared, its own invariants, the
+        shipped components' specifications, agreement, and liveness under loss."""
         from syncsbc.protocols.registry import STACKS
         from syncsbc.scenario.plugins import PluginError, resolve_protocol
         from syncsbc.testing.checks import check_protocol
@@ -50,11 +54,11 @@ def register(app: typer.Typer) -> None:
             console.print(f"[bold]{name}[/] ({cls.__module__}:{cls.__qualname__}), {examples} examples, seed {seed}")
             with console.status(f"checking {name} ...") as status:
                 report = check_protocol(
-                    cls, n_classes=classes, examples=examples, seed=seed, n_robots=robots,
+                    cls, n_classes=classes, examples=examples, seed=seed, n_robots=robots, fail_fast=fail_fast, shrink=shrink,
                     progress=lambda phase: status.update(f"checking {name}: {phase} ..."),
                 )
             for r in report.results:
-                mark = "[green]ok  [/]" if r.ok else "[red]FAIL[/]"
+                mark = "[dim]--  [/]" if r.skipped else "[green]ok  [/]" if r.ok else "[red]FAIL[/]"
                 detail = f"  [dim]({r.detail})[/]" if r.ok and r.detail else ""
                 console.print(f"  {mark} {r.title}{detail}")
                 if not r.ok:

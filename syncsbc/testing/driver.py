@@ -29,6 +29,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from syncsbc.errors import ProtocolCrash
 from syncsbc.host import ProtocolError, ProtocolHost
 from syncsbc.protocols.base import (
     InternalBeliefChanged,
@@ -74,6 +75,8 @@ def canonical(value: Any) -> Any:
         return value if value == value else ("nan",)
     if t is tuple or t is list:
         return tuple(map(canonical, value))
+    if isinstance(value, type):  # a class held as a value (a dataclass type is not an instance)
+        return ("type", value.__module__, value.__qualname__)
     if t is np.ndarray:
         return ("array", value.dtype.str, value.shape, value.tobytes())
     if t is dict:
@@ -165,8 +168,11 @@ class Driver:
     the host's one rule; the driver adds the message-size checks on top (``check_message``).
     """
 
-    def __init__(self, factory: Callable[[int], Protocol], n_robots: int, n_classes: int):
+    def __init__(self, factory: Callable[[int], Protocol], n_robots: int, n_classes: int, observers: Sequence[Callable[..., Any]] = ()):
         self.factory = factory
+        #: ``observer(i, robot, now, before, after, event, actions)`` -> (check, reason) or None, called
+        #: after every event the robot handled without raising (the kit's specification monitors).
+        self.observers = tuple(observers)
         self.n = int(n_robots)
         self.m = int(n_classes)
         self.t = 0.0
@@ -283,9 +289,16 @@ class Driver:
                 refused, actions = err, err.actions
             after = robot.view()
         except Exception as exc:  # noqa: BLE001
-            self._fail("well-formed", f"handling {type(event).__name__} raised {exc!r}", i)
+            cause = exc.error if isinstance(exc, ProtocolCrash) else exc  # the host names robot and time
+            self._fail("well-formed", f"handling {type(event).__name__} raised {cause!r}", i)
             return
         self.outputs[i].append(canonical((actions, after)))
+        if refused is None:
+            for observer in self.observers:  # every handled event, whatever the checks below find
+                problem = observer(i, robot, self.t, before, after, event, actions)
+                if problem:
+                    self._fail(*problem, i)
+                    break
         if refused is not None:
             self._fail(refused.check, refused.reason, i)
             return

@@ -11,10 +11,14 @@ events one robot handled, in order, with local times::
                 [0.5, {"event": "message", "type": "syncsbc.protocols.sync.gossip:GossipMessage",
                        "fields": {"sender": 1, "epoch": 2, "bits": [true, false, false]}}]]}
 
-Message fields come back as tuples where JSON has lists. Replay one from the shell with
-``python -m syncsbc.testing.replay FILE`` (prints each event and the actions it caused), or from
-Python with ``replay(doc)``. An agreement counterexample instead names a graph, a true class and a
-prediction seed; ``replay_agreement(doc)`` re-runs it in the harness.
+Documents written by ``syncsbc check`` also hold the whole shrunk ``schedule`` (and ``n_robots``)
+that produced it. Message fields come back as tuples where JSON has lists. Replay one from the shell
+with ``python -m syncsbc.testing.replay FILE``: it prints the failing robot's events and the actions
+each caused, then re-runs the schedule with every check and prints the violation and the schedule
+step it happens at; exit 1 when the replayed schedule still fails, 0 when it no longer does, 2 when
+the file cannot be read. From Python: ``replay(doc)``. An agreement or liveness counterexample
+instead names a graph, a true class, a prediction seed and the network; ``replay_agreement(doc)``
+re-runs it in the harness.
 """
 
 from __future__ import annotations
@@ -109,7 +113,7 @@ def replay(doc: dict[str, Any]) -> list[tuple[float, Any, list[Any]]]:
 
 
 def replay_agreement(doc: dict[str, Any]):
-    """Re-run an agreement counterexample; returns the harness ``Trace``."""
+    """Re-run an agreement (or liveness) counterexample; returns the harness ``Trace``."""
     from .graphs import StaticGraph
     from .harness import Harness, noisy_predictions
 
@@ -117,8 +121,71 @@ def replay_agreement(doc: dict[str, Any]):
     m, params = int(doc["n_classes"]), dict(doc.get("params") or {})
     graph = StaticGraph(int(doc["graph"]["n"]), tuple(tuple(e) for e in doc["graph"]["edges"]))
     robots = [cls(i, m, **params) for i in range(graph.n)]
-    predictions = noisy_predictions(int(doc["true_class"]), m, margin=3.0, noise=0.3, seed=int(doc["seed"]))
-    return Harness(robots, graph, predictions=predictions).run(float(doc["horizon_s"]))
+    seed = int(doc["seed"])
+    predictions = noisy_predictions(int(doc["true_class"]), m, margin=3.0, noise=0.3, seed=seed)
+    net = {k: float(v) for k, v in (doc.get("net") or {}).items()}
+    return Harness(robots, graph, predictions=predictions, seed=seed, **net).run(float(doc["horizon_s"]))
+
+
+def replay_schedule(doc: dict[str, Any]) -> tuple[dict[str, Any], int | None]:
+    """Re-run a counterexample's whole schedule with every check: ({check: Failure}, the index of the
+    schedule operation at which the document's check first fails, or None when it no longer does)."""
+    from .collect import first_step, run_all
+    from .specs import observers_for
+
+    cls = load_qualname(doc["protocol"])
+    m, n = int(doc["n_classes"]), int(doc["n_robots"])
+    params = dict(doc.get("params") or {})
+    ops = [_tuples(op) for op in doc["schedule"]]
+
+    def factory(i: int) -> Protocol:
+        return cls(i, m, **params)
+
+    failures = run_all(factory, n, m, ops, observers_for(cls)())
+    step = first_step(ops, factory, n, m, str(doc.get("check", "")), observers_for(cls)())
+    return failures, step
+
+
+def _main(doc: dict[str, Any]) -> int:
+    check = str(doc.get("check", ""))
+    if "graph" in doc:
+        trace = replay_agreement(doc)
+        for i in range(trace.n_robots):
+            print(f"robot {i}: b changes {trace.b_changes[i]}")
+            print(f"{'':9}s changes {trace.s_changes[i]}")
+        which = "s" if bool(getattr(load_qualname(doc["protocol"]), "SYNCHRONIZES", True)) else "b"
+        final = trace.final(which)
+        want = tuple(k == int(doc["true_class"]) for k in range(int(doc["n_classes"])))
+        wrong = [i for i, f in enumerate(final) if f != want]
+        if not wrong:
+            print(f"ok: every robot ends believing class {doc['true_class']} (the {check} failure no longer happens)")
+            return 0
+        print(f"FAIL {check}: robots {wrong} do not end with {which} = class {doc['true_class']} "
+              f"after {float(doc['horizon_s']):g} s")
+        return 1
+    print(f"{doc['protocol']} robot {doc['robot']}, {doc['n_classes']} classes: {check}")
+    for t, event, actions in replay(doc):
+        print(f"{t:10.4f}  {event!r}")
+        for a in actions:
+            print(f"{'':12}-> {a!r}")
+    if "schedule" not in doc:
+        print("(this file holds no schedule: only the robot's events were replayed, no check was run)")
+        return 0
+    failures, step = replay_schedule(doc)
+    if step is None or check not in failures:
+        others = ", ".join(sorted(failures))
+        print(f"ok: the schedule no longer fails {check}" + (f" (it fails {others})" if others else ""))
+        return 1 if failures else 0
+    f = failures[check]
+    ops = doc["schedule"]
+    where = f"at schedule step {step} of {len(ops)}: {ops[step]}" if step < len(ops) else \
+        f"at the end of the schedule ({len(ops)} steps), when each robot's events are replayed"
+    local = f", local t={f.events[-1][0]:g} s, event {len(f.events) - 1} ({type(f.events[-1][1]).__name__})" if f.events else ""
+    print(f"FAIL {check}: robot {f.robot}: {f.message}")
+    print(f"  {where}{local}")
+    for name in sorted(set(failures) - {check}):
+        print(f"FAIL {name}: robot {failures[name].robot}: {failures[name].message}")
+    return 1
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -126,20 +193,14 @@ def main(argv: list[str] | None = None) -> int:
     if len(args) != 1:
         print("usage: python -m syncsbc.testing.replay COUNTEREXAMPLE.json", file=sys.stderr)
         return 2
-    with open(args[0], encoding="utf-8") as f:
-        doc = json.load(f)
-    if doc.get("check") == "agreement":
-        trace = replay_agreement(doc)
-        for i in range(trace.n_robots):
-            print(f"robot {i}: b changes {trace.b_changes[i]}")
-            print(f"{'':9}s changes {trace.s_changes[i]}")
-        return 0
-    print(f"{doc['protocol']} robot {doc['robot']}, {doc['n_classes']} classes: {doc.get('check', '')}")
-    for t, event, actions in replay(doc):
-        print(f"{t:10.4f}  {event!r}")
-        for a in actions:
-            print(f"{'':12}-> {a!r}")
-    return 0
+    try:
+        with open(args[0], encoding="utf-8") as f:
+            doc = json.load(f)
+        load_qualname(doc["protocol"])
+    except (OSError, ValueError, KeyError, ImportError, AttributeError) as exc:
+        print(f"error: {args[0]}: cannot load the counterexample: {exc}", file=sys.stderr)
+        return 2
+    return _main(doc)
 
 
 if __name__ == "__main__":

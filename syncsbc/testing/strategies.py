@@ -31,12 +31,15 @@ def operations(n_robots: int, n_classes: int) -> st.SearchStrategy[tuple]:
     deliver = st.tuples(st.just("deliver"), st.integers(0, 12), st.integers(0, n_robots - 1))
     restart = st.tuples(st.just("restart"), st.integers(0, n_robots - 1))
     run = st.tuples(st.just("run"), probability_vectors(n_classes), st.floats(0.5, 20.0).map(lambda x: round(x, 1)))
-    return st.one_of(run, tick, predict, deliver, tick, predict, deliver, deliver, run, restart)
+    echo = st.tuples(st.just("echo"), st.integers(0, 12))
+    redeliver = st.tuples(st.just("redeliver"), st.integers(1, 12))
+    return st.one_of(run, tick, predict, deliver, tick, predict, deliver, deliver, run, restart, echo, redeliver)
 
 
 def schedules(n_robots: int = 3, n_classes: int = 3, max_ops: int = 60) -> st.SearchStrategy[list[tuple]]:
     """Lists of operations: calm spells, timers, predictions, deliveries (with losses, duplicates,
-    reorderings), restarts."""
+    reorderings), restarts, echoes of a robot's own broadcasts (``("echo", k)``) and bursts delivered
+    again (``("redeliver", k)``); the last two are run by ``syncsbc.testing.collect``."""
     return st.lists(operations(n_robots, n_classes), min_size=1, max_size=max_ops)
 
 

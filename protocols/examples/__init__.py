@@ -1,0 +1,1 @@
+"""Worked example protocols (docs/tutorial.md): written against ``syncsbc.protocols.base`` alone."""
