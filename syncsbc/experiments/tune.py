@@ -245,9 +245,8 @@ class Cost:
 
 def belief_cost(summary: Summary, early_weight: float, miss_penalty_s: float) -> Cost:
     """The objective's sums for one run's summary (see the module docstring)."""
-    sync = summary.sync
     cost = Cost()
-    for seg in (sync.segments or [sync]) if sync is not None else []:
+    for seg in summary.sync_segments():
         t_gt = seg.t_gt_s
         delays = seg.formation_delay_s
         if t_gt is None or delays is None:

@@ -291,6 +291,12 @@ class Summary(_Block):
     groups: GroupsBlock | None = _omit()
     robot_faults: list[RobotFault] | None = _omit()
 
+    def sync_segments(self) -> list[SyncSegment]:
+        """Every segment's sync block (the top-level one when a file lists none); [] without a sync block."""
+        if self.sync is None:
+            return []
+        return list(self.sync.segments) or [self.sync]
+
     @classmethod
     def from_json(cls, data: Any, source: str | None = None) -> "Summary":
         """A summary from its JSON object (UserError naming the field when a value has the wrong type)."""

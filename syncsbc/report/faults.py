@@ -32,7 +32,7 @@ def fault_windows(run: RunDir) -> list[dict[str, Any]]:
         groups = [list(map(int, g)) for g in f.get("groups") or []]
         one_way = f.get("direction") == "one_way"
         label = ("one-way cut " if one_way else "partition ") + " | ".join(_span(g) for g in groups)
-        if sum(len(g) for g in groups) < int(run.summary.get("robots") or 0):
+        if sum(len(g) for g in groups) < int(run.summary.robots or 0):
             label += " | the rest"
         out.append({"kind": "one_way" if one_way else "partition", "start_s": start, "end_s": end,
                     "robots": sorted({r for g in groups for r in g}), "groups": groups, "label": label})
@@ -48,15 +48,14 @@ def fault_windows(run: RunDir) -> list[dict[str, Any]]:
         out.append({"kind": "isolate", "start_s": start, "end_s": end, "robots": robots,
                     "label": f"isolated: robot {r}"})
     # crashes: the log in summary.json names the robot even for robot: random
-    log = run.summary.get("robot_faults") or []
+    log = run.summary.robot_faults or []
     down: dict[int, float] = {}
     crashes = []
-    for e in sorted(log, key=lambda e: float(e.get("time_s", 0.0))):
-        r = int(e.get("robot", -1))
-        if e.get("event") == "crash":
-            down[r] = float(e["time_s"])
-        elif e.get("event") == "restart" and r in down:
-            crashes.append((r, down.pop(r), float(e["time_s"])))
+    for e in sorted(log, key=lambda e: e.time_s):
+        if e.event == "crash":
+            down[e.robot] = float(e.time_s)
+        elif e.event == "restart" and e.robot in down:
+            crashes.append((e.robot, down.pop(e.robot), float(e.time_s)))
     crashes += [(r, t0, end_run) for r, t0 in down.items()]
     if not log:
         for f in faults.get("crashes") or []:

@@ -19,6 +19,7 @@ from ..core.classes import CLASSES  # noqa: E402
 from ..errors import UserError  # noqa: E402
 from ..measure.bands import Bands, load_bands  # noqa: E402
 from ..measure.metrics import METRIC_NAMES  # noqa: E402
+from ..measure.summary import SyncSegment  # noqa: E402
 from .faults import FAULT_COLORS, FAULT_NAMES  # noqa: E402
 from .rundir import RunDir  # noqa: E402
 
@@ -194,7 +195,7 @@ class _Filled:
         return self.fields[name]
 
 
-def _belief_lane(ax, run: RunDir, beliefs, field: str, sync: list[dict]) -> None:
+def _belief_lane(ax, run: RunDir, beliefs, field: str, sync: list[SyncSegment]) -> None:
     """One robot per row, coloured by its belief ``field`` (b or s) over time; for s, each robot's sync
     instant t* marked and Δ (first to last t*) annotated; for b, each robot's formation time t_b."""
     classes = belief_classes(_Only(beliefs, field))
@@ -216,15 +217,15 @@ def _belief_lane(ax, run: RunDir, beliefs, field: str, sync: list[dict]) -> None
     row = {int(r): j for j, r in enumerate(robots)}
     for seg in sync:
         key = "t_star" if field == "s" else "t_b"
-        times = [(row[i], v) for i, v in enumerate(seg.get(key) or []) if v is not None and i in row]
+        times = [(row[i], v) for i, v in enumerate(getattr(seg, key) or []) if v is not None and i in row]
         if not times:
             continue
         ys, xs = zip(*times)
         if field == "s":
             h = ax.scatter(xs, ys, marker="v", s=22, color="k", zorder=4)
             first, last = min(xs), max(xs)
-            delta = seg.get("delta_s")
-            text = "Δ n/a" if delta is None else f"Δ = {delta:.2f} s" + (" (censored)" if seg.get("delta_censored") else "")
+            delta = seg.delta_s
+            text = "Δ n/a" if delta is None else f"Δ = {delta:.2f} s" + (" (censored)" if seg.delta_censored else "")
             y = -0.5 - 0.02 * len(robots)
             ax.annotate("", xy=(first, y), xytext=(last, y), annotation_clip=False,
                         arrowprops=dict(arrowstyle="|-|", color="k", lw=1, shrinkA=0, shrinkB=0, mutation_scale=3))
@@ -326,7 +327,7 @@ def plot_run(run: RunDir | str | Path, bands: Bands | None = None, panels: list[
     t = m["time_s"]
     converged = m.get("converged")
     faults = fault_windows(run)
-    sync = _sync_segments(run.summary)
+    sync = run.summary.sync_segments()
     beliefs = _Filled(run.beliefs) if any(p in wanted for p in ("b", "s", "P")) else None
     heights = [1.6 if p in ("b", "s") else 1.0 for p in wanted]
     fig, axes = plt.subplots(len(wanted), 1, sharex=True, figsize=(10, 1.45 * sum(heights) + 1.1), squeeze=False,
@@ -369,19 +370,11 @@ def plot_run(run: RunDir | str | Path, bands: Bands | None = None, panels: list[
         handles.append(plt.Rectangle((0, 0), 1, 1, color=FAULT_COLORS[kind], alpha=0.3))
         labels.append(FAULT_NAMES[kind])
     fig.legend(handles, labels, loc="upper right", ncol=min(4, len(labels)), fontsize=7, frameon=False, bbox_to_anchor=(0.99, 0.995))
-    name = run.summary.get("name") or run.name
-    fig.suptitle(f"{name}: {run.summary.get('robots', '?')} robots, seed {run.summary.get('seed', '?')}",
+    s = run.summary
+    fig.suptitle(f"{s.name or run.name}: {'?' if s.robots is None else s.robots} robots, seed {'?' if s.seed is None else s.seed}",
                  fontsize=10, x=0.01, y=0.995, ha="left", va="top")
     fig.tight_layout(rect=(0, 0, 1, 1 - 0.45 / fig.get_figheight()))
     return fig
-
-
-def _sync_segments(summary: dict) -> list[dict]:
-    sync = summary.get("sync")
-    if not isinstance(sync, dict):
-        return []
-    segs = sync.get("segments")
-    return segs if isinstance(segs, list) and segs else [sync]
 
 
 #: Figure formats ``save_figure`` writes, by file suffix.

@@ -25,6 +25,7 @@ import numpy as np
 from ..core.classes import CLASSES
 from ..core.columns import BELIEFS_KEYS, BELIEFS_REQUIRED, MESSAGES_REQUIRED, METRICS_REQUIRED, ROBOTS_REQUIRED, TIME_COLUMNS
 from ..errors import UserError
+from ..measure.summary import Summary
 from ..scenario import yamlio
 
 DEFAULT_ARENA_M = (1.71, 1.42)
@@ -236,7 +237,8 @@ def pivot(table: dict[str, np.ndarray], skip: tuple[str, ...] = ("time_s", "robo
 
 
 class RunDir:
-    """A run directory on disk, read lazily. ``path``: the directory; ``summary``: summary.json as a dict."""
+    """A run directory on disk, read lazily. ``path``: the directory; ``summary``: summary.json, typed
+    (:class:`~syncsbc.measure.summary.Summary`; a hand-made file may leave fields out)."""
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
@@ -245,7 +247,7 @@ class RunDir:
         summary_path = self.path / "summary.json"
         if not summary_path.is_file():
             raise UserError("not a run directory: summary.json is missing", source=str(self.path))
-        self.summary: dict[str, Any] = read_json_object(summary_path)
+        self.summary: Summary = Summary.from_json(read_json_object(summary_path), source=str(summary_path))
 
     @property
     def name(self) -> str:
@@ -276,7 +278,7 @@ class RunDir:
     @property
     def arena_m(self) -> tuple[float, float]:
         """(width, height) of the arena, metres: from summary.json, else scenario.yaml, else the default."""
-        w, h = self.summary.get("arena_w_m"), self.summary.get("arena_h_m")
+        w, h = self.summary.arena_w_m, self.summary.arena_h_m
         if w is None or h is None:
             w, h = self._scenario_value("arena", "width_m"), self._scenario_value("arena", "height_m")
         if w is None or h is None:
@@ -305,7 +307,7 @@ class RunDir:
 
     @property
     def duration_s(self) -> float:
-        d = self.summary.get("duration_s")
+        d = self.summary.duration_s
         if d is None:
             t = self.metrics["time_s"]
             return float(t[-1]) if len(t) else 0.0
@@ -314,22 +316,20 @@ class RunDir:
     @property
     def segments(self) -> list[dict[str, Any]]:
         """Behavior segments ({behavior, controller, start_s, end_s, t_gt_s}); one covering the run when absent."""
-        segs = self.summary.get("segments")
-        if isinstance(segs, list) and segs:
-            for i, s in enumerate(segs):
-                if not isinstance(s, dict):
-                    raise UserError(f"expected an object, got {type(s).__name__}", source=str(self.path / "summary.json"), field=f"segments.{i}")
+        summary = self.summary
+        if summary.segments:
+            for i, s in enumerate(summary.segments):
                 for key in ("start_s", "end_s", "t_gt_s"):
-                    if s.get(key) is not None:
-                        self._seconds(s[key], f"segments.{i}.{key}")
-            return [dict(s) for s in segs]
+                    if getattr(s, key) is not None:
+                        self._seconds(getattr(s, key), f"segments.{i}.{key}")
+            return [s.to_json() for s in summary.segments]
         return [
             {
-                "behavior": self.summary.get("behavior"),
-                "controller": self.summary.get("controller"),
+                "behavior": summary.behavior,
+                "controller": summary.controller,
                 "start_s": 0.0,
-                "end_s": self.summary.get("duration_s"),
-                "t_gt_s": self.summary.get("t_gt_s"),
+                "end_s": summary.duration_s,
+                "t_gt_s": summary.t_gt_s,
             }
         ]
 

@@ -103,7 +103,8 @@ def _track(run: RunDir, notes: list[str]) -> tuple[dict[str, Any], np.ndarray, n
 
 
 def _radio_radius(run: RunDir) -> float | None:
-    r = (run.summary.get("groups") or {}).get("radius_m")
+    groups = run.summary.groups
+    r = groups.radius_m if groups is not None else None
     if r is None:
         r = run._scenario_value("network", "radius_m")
     return None if r is None else float(r)
@@ -236,18 +237,12 @@ def _messages(run: RunDir, notes: list[str]) -> dict[str, Any] | None:
 
 def _sync(run: RunDir) -> list[dict[str, Any]]:
     """Per segment of summary.json's sync block: behavior, start, t_GT, per-robot t_b and t* (sync instants), Δ."""
-    sync = run.summary.get("sync")
-    if not isinstance(sync, dict):
-        return []
-    segs = sync.get("segments") if isinstance(sync.get("segments"), list) and sync.get("segments") else [sync]
     out = []
-    for s in segs:
-        t_gt = s.get("t_gt_s", s.get("t_gt"))
+    for s in run.summary.sync_segments():
         out.append(_finite({
-            "behavior": s.get("behavior"), "start_s": s.get("start_s"), "t_gt_s": t_gt,
-            "t_end_s": s.get("t_end_s", s.get("t_end")), "t_b": s.get("t_b") or [], "t_star": s.get("t_star") or [],
-            "delta_s": s.get("delta_s"), "delta_censored": s.get("delta_censored"), "concluded": s.get("concluded"),
-            "n_robots": s.get("n_robots"),
+            "behavior": s.behavior, "start_s": s.start_s, "t_gt_s": s.t_gt_s, "t_end_s": s.t_end,
+            "t_b": s.t_b or [], "t_star": s.t_star or [], "delta_s": s.delta_s, "delta_censored": s.delta_censored,
+            "concluded": s.concluded, "n_robots": s.n_robots,
         }))
     return out
 
@@ -261,13 +256,14 @@ def run_payload(run: RunDir) -> dict[str, Any]:
     track, track_t, groups = _track(run, notes)
     msgs = _messages(run, notes)
     summary = run.summary
+    msgs_block = summary.messages
     meta = _finite({
-        "name": summary.get("name", run.name), "dir": str(run.path), "seed": summary.get("seed"),
-        "robots": summary.get("robots", len(track["robots"])), "duration_s": run.duration_s,
+        "name": summary.name or run.name, "dir": str(run.path), "seed": summary.seed,
+        "robots": len(track["robots"]) if summary.robots is None else summary.robots, "duration_s": run.duration_s,
         "arena_m": list(run.arena_m), "robot_radius_m": run.robot_radius_m, "radio_m": _radio_radius(run),
-        "protocol": summary.get("protocol"), "segments": run.segments, "t_gt_s": summary.get("t_gt_s"),
+        "protocol": summary.protocol, "segments": run.segments, "t_gt_s": summary.t_gt_s,
         "behaviors": list(CLASSES), "description": run.scenario.get("description"),
-        "messages": {k: (summary.get("messages") or {}).get(k) for k in
+        "messages": {k: None if msgs_block is None else msgs_block.to_json()[k] for k in
                      ("sent", "delivered", "dropped_total", "delivery_ratio", "latency_s")},
     })
     return {"kind": "run", "meta": meta, "notes": notes, "track": track,
