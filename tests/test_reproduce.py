@@ -265,3 +265,28 @@ def test_pure_sh_why_quotes_the_belief_spread():
                          {"control": {"boot_jitter_s": 0.5}}))
     v = _verdict(claims.judge_stage2_pure, {"stage2": runner.Result(None, None, Path("."), runs)})
     assert v.verdict == claims.PARTLY and "1.5 s apart" in v.why and "over 0.5 s" in v.why
+
+
+@pytest.mark.slow
+def test_reproduce_finds_its_experiments_from_a_wheel_install(tmp_path):
+    """A non-editable install: the wheel's own scenarios, claim texts and data, found from outside the checkout."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
+                    str(tmp_path / "whl"), str(root)], check=True, capture_output=True)
+    (wheel,) = (tmp_path / "whl").glob("syncsbc-*.whl")
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(tmp_path / "site"),
+                    str(wheel)], check=True, capture_output=True)
+    probe = ("import syncsbc.experiments.claims as c, syncsbc.experiments.registry as r\n"
+             "assert r.paper_dir().is_relative_to(r'{site}'), r.paper_dir()\n"
+             "assert r.build_sweep(r.EXPERIMENTS['stage2'], True).specs\n"
+             "print(c.judge_sbc({{}}).render().verdict)\n").format(site=tmp_path / "site")
+    env = {"PYTHONPATH": str(tmp_path / "site"), "PATH": "/usr/bin:/bin"}
+    out = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() in (claims.REPRODUCED, claims.PARTLY, claims.NOT)
+    listed = subprocess.run([sys.executable, "-m", "syncsbc", "reproduce", "--list"], cwd=tmp_path, env=env,
+                            capture_output=True, text=True)
+    assert listed.returncode == 0 and "stage2.yaml" in listed.stdout, listed.stderr
