@@ -37,7 +37,7 @@ def test_run_directory_gains_messages_and_beliefs(esb_result, tmp_path):
     assert beliefs[0].startswith("time_s,robot,P_aggregation")
     assert len(beliefs) > 8 * 10
     messages = (out / "messages.csv").read_text().splitlines()
-    assert messages[0].startswith("t_s,event,msg_id")
+    assert messages[0].startswith("time_s,event,msg_id")
     summary = json.loads((out / "summary.json").read_text())
     sent = sum(1 for line in messages[1:] if ",send," in line)
     assert summary["messages"]["sent"] == sent > 0

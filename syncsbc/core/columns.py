@@ -23,8 +23,10 @@ ROBOTS_REQUIRED: tuple[str, ...] = ROBOTS_COLUMNS
 #: messages.csv (the message journal): event time (s), event, message id, kind, sender, receiver,
 #: size (bytes), latency (s), drop reason, duplicate (0/1).
 MESSAGES_COLUMNS: tuple[str, ...] = (
-    "t_s", "event", "msg_id", "kind", "sender", "receiver", "bytes", "latency_s", "reason", "duplicate",
+    "time_s", "event", "msg_id", "kind", "sender", "receiver", "bytes", "latency_s", "reason", "duplicate",
 )
+#: messages.csv as written before its time column was named like every other file's (readers accept it).
+MESSAGES_COLUMNS_T_S: tuple[str, ...] = ("t_s", *MESSAGES_COLUMNS[1:])
 MESSAGES_REQUIRED: tuple[str, ...] = ("event",)  #: besides the time column
 
 #: beliefs.csv: the per-robot vector fields, one column per class each (``P_aggregation``, ...).
@@ -33,7 +35,8 @@ BELIEF_VECTORS: tuple[str, ...] = ("P", "I", "b", "s")
 BELIEFS_KEYS: tuple[str, ...] = ("time_s", "robot")
 BELIEFS_REQUIRED: tuple[str, ...] = ("robot",)  #: besides the time column
 
-#: Names a reader accepts for the time column of messages.csv and beliefs.csv, seconds (the journal writes t_s).
+#: Names a reader accepts for the time column of messages.csv and beliefs.csv, seconds (files written before
+#: messages.csv's column was renamed time_s call it t_s).
 TIME_COLUMNS: tuple[str, ...] = ("time_s", "t_s")
 
 

@@ -1,6 +1,6 @@
 """Run-directory tables as pandas DataFrames: one reader for a CSV file, CSV bytes or a Parquet file.
 
-Every frame has its time column named ``time_s`` (seconds; ``messages.csv`` may call it ``t_s``), keeps
+Every frame has its time column named ``time_s`` (seconds; an older ``messages.csv`` calls it ``t_s``), keeps
 the file's other column names (units in docs/results.md) and reads integer columns with gaps (a send's
 ``receiver``) as pandas' nullable ``Int64``. pandas is imported on first use.
 """

@@ -4,7 +4,7 @@ The medium writes entries in groups (one per message and outcome: "copies 3, 5 a
 delivered at 1.25 s"), which keeps recording cheap; ``rows()`` expands them, one row per event.
 Columns of ``messages.csv``:
 
-    t_s        time of the event, seconds
+    time_s     time of the event, seconds (``t_s`` in files written before; still read)
     event      send | deliver | drop
     msg_id     message id (0, 1, 2, ... in send order)
     kind       message type (``Message.kind``)
@@ -27,7 +27,7 @@ from typing import Iterator
 
 import numpy as np
 
-from ..core.columns import MESSAGES_COLUMNS
+from ..core.columns import MESSAGES_COLUMNS, MESSAGES_COLUMNS_T_S
 # The event codes and drop reasons, shared with the message statistics (syncsbc.measure.messages).
 from ..core.message_events import (
     BLACKOUT,
@@ -158,7 +158,7 @@ class MessageJournal:
         with Path(path).open(newline="", encoding="utf-8") as fh:
             reader = csv.reader(fh)
             header = next(reader, None)
-            if tuple(header or ()) != COLUMNS:
+            if tuple(header or ()) not in (COLUMNS, MESSAGES_COLUMNS_T_S):
                 raise ValueError(f"{path}: not a messages.csv (header {header})")
             for line in reader:
                 t, ev, mid, kind, sender, receiver, nbytes, _lat, reason, dup = line

@@ -366,7 +366,7 @@ class RunDir:
     @cached_property
     def messages(self) -> dict[str, np.ndarray] | None:
         """messages.csv as columns (time_s, event, msg_id, kind, sender, receiver, bytes, latency_s, reason, ...),
-        sorted by time (the journal's ``t_s`` column is read as ``time_s``), or None when the run has none."""
+        sorted by time (an older file's ``t_s`` column is read as ``time_s``), or None when the run has none."""
         p = self.path / "messages.csv"
         if not p.is_file():
             return None
