@@ -181,7 +181,8 @@ class _Search:
 
     def probes(self) -> list[list]:
         """Fixed schedules tried before the random search: calm spells on one class then another,
-        bursts delivered again, a restart amid them, and an echo -- deep states in few operations."""
+        bursts delivered again, a restart amid them, an echo, and a silence longer than a neighbour
+        table's expiry -- deep states in few operations."""
         def peak(k: int) -> tuple[float, ...]:
             rest = 0.1 / (self.m - 1)
             return tuple(0.9 if i == k else rest for i in range(self.m))
@@ -191,7 +192,7 @@ class _Search:
             [("run", a, 12.0), ("redeliver", 12), ("run", a, 4.0), ("restart", 0), ("redeliver", 12), ("tick", 0.6),
              ("run", b, 14.0), ("redeliver", 12), ("echo", 0), ("run", b, 4.0)],
             [("run", a, 8.0), ("restart", 1), ("deliver", 0, 1), ("deliver", 1, 1), ("tick", 0.5), ("tick", 0.5),
-             ("run", a, 6.0), ("run", b, 12.0), ("redeliver", 6), ("tick", 1.0)],
+             ("run", a, 6.0), ("run", b, 12.0), ("redeliver", 6), ("tick", 4.0), ("run", b, 2.0)],
         ]
 
     def probe(self, wanted: set[str]) -> dict[str, tuple[list, Failure]]:
