@@ -3,8 +3,8 @@
 ``ProtocolHost`` (``host.py``) hosts one robot's protocol instance; ``Scheduler`` and its SimPy and heap
 implementations (``scheduler.py``) are its time port; ``RobotClock`` (``clock.py``) turns global time
 into the robot's local time; ``ProtocolError`` and the checks (``actions.py``) are the one rule for
-what a protocol may answer. The simulator's on-board pipeline, the in-memory harness, the conformance
-driver and the scripted radio runner all host protocols through it.
+what a protocol may answer. The simulator's on-board pipeline, the in-memory harness and the
+conformance driver all host protocols through it; live mode needs only another scheduler and radio port.
 """
 
 from .actions import ProtocolError
