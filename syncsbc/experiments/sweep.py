@@ -97,7 +97,7 @@ class RunSet(BaseModel):
         if isinstance(seeds, bool) or (isinstance(seeds, list) and any(isinstance(s, bool) for s in seeds)):
             raise ValueError("a seed is a number, not true/false")
         if isinstance(seeds, int) and not 1 <= seeds <= MAX_RUNS:
-            raise ValueError(f"a seed count must be between 1 and {MAX_RUNS}")
+            raise ValueError(f"a seed count must be at least 1 and at most {MAX_RUNS}")
         if isinstance(seeds, list) and len(seeds) > MAX_RUNS:
             raise ValueError(f"more than {MAX_RUNS} seeds")
         return seeds

@@ -70,7 +70,6 @@ LIMITS: dict[str, tuple[float | None, float | None]] = {
     "SwitchCondition.delay_s": (None, MAX_TIME_S),
     "DetectionConfig.threshold_m": (None, 100.0),
     "DetectionConfig.multiplier": (None, 100.0),
-    "RobotOverride.robots": (0, 99_999),
     "RobotOverride.from_s": (None, MAX_TIME_S),
     "MetricsConfig.rate_hz": (None, MAX_RATE_HZ),
     "MetricsConfig.hold_s": (None, DAY_S),
@@ -80,7 +79,6 @@ LIMITS: dict[str, tuple[float | None, float | None]] = {
     "ClassifierConfig.max_batch": (None, 65_536),
     "OracleConfig.confusion": (0.0, 1.0),
     "NetworkConfig.radius_m": (None, 1000.0),
-    "RobotRange.robots": (0, 99_999),
     "RobotRange.radius_m": (None, 1000.0),
     "NetworkConfig.delivery_margin_m": (None, 1000.0),
     "ConstantLatency.delay_s": (None, 3600.0),
@@ -101,18 +99,20 @@ LIMITS: dict[str, tuple[float | None, float | None]] = {
     "CapacityConfig.queue_limit": (None, 1_000_000),
     "PartitionFault.start_s": (None, MAX_TIME_S),
     "PartitionFault.duration_s": (None, MAX_TIME_S),
-    "PartitionFault.groups": (0, 99_999),
     "BlackoutFault.start_s": (None, MAX_TIME_S),
     "BlackoutFault.duration_s": (None, MAX_TIME_S),
-    "BlackoutFault.robots": (0, 99_999),
     "IsolateFault.start_s": (None, MAX_TIME_S),
     "IsolateFault.duration_s": (None, MAX_TIME_S),
     "CrashFault.at_s": (None, MAX_TIME_S),
     "CrashFault.restart_after_s": (None, MAX_TIME_S),
     "ClocksConfig.offset_std_s": (None, 3600.0),
-    "ClockSpec.robot": (None, 99_999),
     "ClockSpec.offset_s": (-MAX_TIME_S, MAX_TIME_S),
 }
+
+#: Robot indices: bounded by ``robots.count`` and checked against it where the section is cross-checked
+#: (``check_network``, ``check_faults``, overrides), which names the robots that do not exist.
+ROBOT_INDICES = {"RobotOverride.robots", "RobotRange.robots", "PartitionFault.groups", "BlackoutFault.robots", "ClockSpec.robot"}
+ROBOT_INDEX_BOUND = "[0, robots.count - 1]"
 
 #: The protocol section's parameters by name (see the module doc); times in seconds, probabilities in [0, 1].
 PROTOCOL_LIMITS: dict[str, tuple[float | None, float | None]] = {
@@ -231,6 +231,8 @@ def check_limits(model: BaseModel, path: str = "", in_protocol: bool = False) ->
             for i, item in enumerate(value):
                 check_limits(item, f"{where}.{i}.", inside)
             continue
+        if f"{cls.__name__}.{name}" in ROBOT_INDICES:
+            continue
         bound = None
         for suffix, number in _numbers(value):
             bound = bound or bound_of(cls, name, inside)
@@ -277,7 +279,8 @@ def rows(cls: type[BaseModel] | None = None, path: str = "", in_protocol: bool =
             continue
         if _is_numeric(field.annotation):
             default = "required" if field.is_required() else repr(field.get_default(call_default_factory=True))
-            yield where, _kind(field.annotation), default.replace("None", "null"), bound_of(cls, name, inside).text()
+            bound = ROBOT_INDEX_BOUND if f"{cls.__name__}.{name}" in ROBOT_INDICES else bound_of(cls, name, inside).text()
+            yield where, _kind(field.annotation), default.replace("None", "null"), bound
 
 
 def markdown() -> str:
