@@ -145,6 +145,7 @@ class RunSpec:
     params: dict[str, Any]
     scenario: dict[str, Any] = field(repr=False)
     keep_dir: str | None = None  #: write the run directory here (``--keep-runs``)
+    search_dirs: tuple[str, ...] = ()  #: where a module:Class protocol is also looked for (the base scenario's folder)
 
 
 @dataclass
@@ -264,7 +265,7 @@ def expand(run_set: RunSet, base_dir: Path, extra_overrides: list[str] = (), sou
             if sid in seen:
                 continue
             seen.add(sid)
-            specs.append(RunSpec(sid, overrides, int(data["seed"]), dict(params), data))
+            specs.append(RunSpec(sid, overrides, int(data["seed"]), dict(params), data, search_dirs=(str(base.parent),)))
     return specs
 
 
@@ -315,7 +316,7 @@ def run_spec(spec: RunSpec) -> dict[str, Any]:
 
     started = time.perf_counter()
     try:
-        result = simulate(Scenario.model_validate(spec.scenario))
+        result = simulate(Scenario.model_validate(spec.scenario, context={"search_dirs": spec.search_dirs}))
         if spec.keep_dir:
             result.write(spec.keep_dir)
     except Exception as exc:  # reported per run; the sweep goes on
