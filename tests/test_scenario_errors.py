@@ -56,3 +56,11 @@ def test_bad_override(capsys):
         main(["scenario", "validate", "scenarios/examples/aggregation-a1.yaml", "--set", "robots.count=abc"])
     assert exc.value.code == 2
     assert "robots.count" in capsys.readouterr().err
+
+
+def test_yaml_booleans_are_yaml_1_2_so_on_and_off_are_keys():
+    """`belief: {on: 0.5}` names the key ``on`` (YAML 1.1 would read it as True); true/false stay booleans."""
+    from syncsbc.scenario.yamlio import load_text
+
+    assert load_text("belief: {on: 0.5, off: 0.3}\nflag: true\nother: no\n", "t.yaml") == {
+        "belief": {"on": 0.5, "off": 0.3}, "flag": True, "other": "no"}

@@ -9,6 +9,7 @@ Every problem is a one-line :class:`~syncsbc.errors.UserError` naming the file, 
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -72,25 +73,40 @@ class _DepthComposer(Composer):
             self._depth -= 1
 
 
+class _Resolver(Resolver):
+    """YAML 1.2 booleans: only true/false (any of three cases) are booleans; on/off/yes/no stay text.
+
+    YAML 1.1 reads a bare ``on`` as True, so ``belief: {on: 0.5}`` would name a key True."""
+
+
+_Resolver.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for first, resolvers in Resolver.yaml_implicit_resolvers.items()
+}
+_Resolver.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
+
+
 try:  # libyaml parses and composes in C (about ten times faster) and bounds nesting itself
     from yaml._yaml import CParser
 
-    class BoundedLoader(CParser, _Constructor, Resolver):  # type: ignore[misc]
+    class BoundedLoader(CParser, _Constructor, _Resolver):  # type: ignore[misc]
         def __init__(self, stream):
             CParser.__init__(self, stream)
             _Constructor.__init__(self)
-            Resolver.__init__(self)
+            _Resolver.__init__(self)
 
 except ImportError:  # pragma: no cover - PyYAML without libyaml
 
-    class BoundedLoader(Reader, Scanner, Parser, _DepthComposer, _Constructor, Resolver):  # type: ignore[no-redef]
+    class BoundedLoader(Reader, Scanner, Parser, _DepthComposer, _Constructor, _Resolver):  # type: ignore[no-redef]
         def __init__(self, stream):
             Reader.__init__(self, stream)
             Scanner.__init__(self)
             Parser.__init__(self)
             _DepthComposer.__init__(self)
             _Constructor.__init__(self)
-            Resolver.__init__(self)
+            _Resolver.__init__(self)
 
 
 def _refuse(loader: yaml.SafeLoader, node: Node) -> Any:
