@@ -32,13 +32,6 @@ LAYERS: dict[str, int] = {
 SAME_LAYER: set[tuple[str, str]] = {
     (a, b) for a in ("commands", "cli", "__init__", "__main__") for b in ("commands", "cli", "__init__", "__main__")
 }
-#: Edges being removed in the current architecture step, as (importing module, imported module). Each
-#: line names the move that removes it; the list must end up empty.
-PENDING: set[tuple[str, str]] = {
-    # scenario.limits <-> scenario.model: the bounds table for docs/scenarios.md (limits.rows) walks the
-    # Scenario model that validates through check_limits; the table generation moves to its own module.
-    ("syncsbc.scenario.limits", "syncsbc.scenario.model"),
-}
 
 
 @dataclass(frozen=True)
@@ -129,7 +122,7 @@ def test_every_import_resolves():
 
 
 def test_no_import_goes_up_or_across():
-    bad = [f"{e}: {why}" for e in EDGES if (why := _offence(e)) and (e.source, e.target) not in PENDING]
+    bad = [f"{e}: {why}" for e in EDGES if (why := _offence(e))]
     assert not bad, f"{len(bad)} import(s) against the layer plan:\n" + "\n".join(bad)
 
 
@@ -137,7 +130,7 @@ def test_no_import_cycles():
     graph = nx.DiGraph()
     where: dict[tuple[str, str], Edge] = {}
     for e in EDGES:
-        if _resolved(e) and e.source != e.target and (e.source, e.target) not in PENDING:
+        if _resolved(e) and e.source != e.target:
             graph.add_edge(e.source, e.target)
             where.setdefault((e.source, e.target), e)
     cycles = [c for c in nx.strongly_connected_components(graph) if len(c) > 1]

@@ -10,7 +10,7 @@ import pytest
 from syncsbc.errors import UserError
 from syncsbc.scenario import load_scenario
 from syncsbc.scenario.budget import check_budget, estimate, parse_size
-from syncsbc.scenario.limits import BEGIN, END, markdown, render_into, rows
+from syncsbc.scenario.bounds_table import BEGIN, END, markdown, render_into, rows
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "scenarios.md"
 
@@ -25,7 +25,7 @@ def test_every_numeric_field_has_a_finite_lower_and_upper_bound():
 def test_docs_list_the_bounds_generated_from_the_schema():
     text = DOC.read_text(encoding="utf-8")
     assert BEGIN in text and END in text
-    assert render_into(text) == text, "docs/scenarios.md drifted: run syncsbc.scenario.limits.write_docs()"
+    assert render_into(text) == text, "docs/scenarios.md drifted: run syncsbc.scenario.bounds_table.write_docs()"
     assert "`duration_s` | float | 120.0 | (0, 86400] |" in markdown()
 
 
@@ -95,3 +95,14 @@ def test_an_installed_entry_point_names_a_protocol(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(tmp_path))
     sc = load_scenario(None, ["protocol.stack=majority"])
     assert sc.protocol.stack == "majority_by_entry_point:Majority"
+
+
+def test_scenario_bounds_command_prints_the_docs_table():
+    from typer.testing import CliRunner
+
+    from syncsbc.cli import app
+
+    out = CliRunner().invoke(app, ["scenario", "bounds"])
+    assert out.exit_code == 0, out.output
+    assert out.output == markdown()
+    assert "| `protocol.belief.on` (averaging) | float | 0.6 |" in out.output

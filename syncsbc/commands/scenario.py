@@ -1,4 +1,4 @@
-"""``syncsbc scenario validate|schema|show``: check scenario files and print their JSON Schema."""
+"""``syncsbc scenario validate|schema|bounds|show``: check scenario files, print their JSON Schema and field bounds."""
 
 from __future__ import annotations
 
@@ -37,6 +37,13 @@ def register(app: typer.Typer) -> None:
         from ..scenario import Scenario
 
         typer.echo(json.dumps(Scenario.model_json_schema(), indent=2))
+
+    @sub.command("bounds")
+    def bounds() -> None:
+        """Print the bounds of every numeric scenario field (the table of docs/scenarios.md, as markdown)."""
+        from ..scenario.bounds_table import markdown
+
+        typer.echo(markdown(), nl=False)
 
     @sub.command("show")
     def show(
