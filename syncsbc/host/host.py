@@ -1,7 +1,7 @@
 """One robot's protocol instance, hosted behind ports.
 
 A :class:`ProtocolHost` owns what a protocol must not: time, timers, the radio and the logs. It hands
-each event to the protocol with the robot's *local* time (its :class:`~syncsbc.host.clock.RobotClock`
+each event to the protocol with the robot's *local* time (its :class:`~syncsbc.core.clock.RobotClock`
 reading of the scheduler's global time) and carries out the actions, checked by the one rule of
 :mod:`syncsbc.host.actions`:
 
@@ -41,7 +41,7 @@ from ..protocols.base import (
 )
 from ..errors import ProtocolCrash
 from .actions import ProtocolError, belief_problem, delay_problem, message_problem, timer_name_problem
-from .clock import IDEAL, RobotClock
+from ..core.clock import IDEAL, RobotClock
 from .scheduler import Scheduler
 
 _INF = float("inf")

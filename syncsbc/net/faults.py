@@ -19,6 +19,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ..core.clock import RobotClock
 from ..core.rng import RandomStreams
 from ..scenario.faults import FaultsConfig
 
@@ -98,7 +99,8 @@ class FaultTimeline:
         self.downtimes: list[tuple[int, float, float, bool]] = self._resolve_crashes(faults, choose)
         self.crash_events: list[CrashEvent] = self._events()
         self.offset_s, self.drift_ppm = self._clocks(faults, streams)
-        self._rate = 1.0 + self.drift_ppm * 1e-6
+        #: Each robot's clock (offset and drift), the one formula for local time.
+        self.clocks: list[RobotClock] = [RobotClock(o, d) for o, d in zip(self.offset_s.tolist(), self.drift_ppm.tolist())]
         edges = {w.start_s for w, _ in self._cuts + self._off} | {w.end_s for w, _ in self._cuts + self._off}
         self.boundaries: list[float] = sorted(e for e in edges if math.isfinite(e))
         self._states: dict[int, LinkState] = {}
@@ -147,15 +149,15 @@ class FaultTimeline:
 
     def local_time(self, robot: int, t_global: float) -> float:
         """The robot's clock reading at global time ``t_global``, seconds."""
-        return float(self.offset_s[robot] + self._rate[robot] * t_global)
+        return self.clocks[robot].local_time(t_global)
 
     def global_time(self, robot: int, t_local: float) -> float:
         """The global time at which the robot's clock reads ``t_local``, seconds."""
-        return float((t_local - self.offset_s[robot]) / self._rate[robot])
+        return self.clocks[robot].global_time(t_local)
 
     def global_delay(self, robot: int, local_delay: float) -> float:
         """Global seconds that pass while the robot's clock advances ``local_delay`` seconds."""
-        return float(local_delay / self._rate[robot])
+        return self.clocks[robot].global_delay(local_delay)
 
     # ----------------------------------------------------------------- links
 

@@ -21,7 +21,7 @@ import simpy
 
 from ..net.faults import FaultTimeline
 from ..net.medium import Medium
-from ..host import ProtocolHost, RobotClock, SimPyScheduler
+from ..host import ProtocolHost, SimPyScheduler
 from ..protocols.base import Message, MessageReceived, PredictionReady
 from .beliefs import BeliefLog
 
@@ -139,7 +139,7 @@ class Onboard:
         """Robot ``robot``'s host: SimPy time, its fault-timeline clock, the medium, the belief log."""
         return ProtocolHost(
             stack, scheduler=self.scheduler, broadcast=partial(self.medium.broadcast, robot),
-            clock=RobotClock(self.faults.offset_s[robot], self.faults.drift_ppm[robot]),
+            clock=self.faults.clocks[robot],
             factory=self._new_stack, on_sync=self._sync_changed, on_view=self._log_view,
         )
 

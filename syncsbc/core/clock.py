@@ -1,8 +1,8 @@
 """A robot's clock: local time from global time under a constant offset and drift.
 
 ``local = offset_s + (1 + drift_ppm * 1e-6) * t_global`` -- the model the fault timeline draws clocks
-for (``faults.clocks``). The host hands the protocol local time and turns a timer's local delay into
-global seconds with :meth:`RobotClock.global_delay`.
+for (``faults.clocks``) and keeps one of per robot (``FaultTimeline.clocks``). A protocol host hands its
+protocol local time and turns a timer's local delay into global seconds with :meth:`RobotClock.global_delay`.
 """
 
 from __future__ import annotations
