@@ -375,51 +375,79 @@
     if (layerOn.groups && nGroups > 1) {
       for (let j = 0; j < N; j++) { ctx.fillStyle = hexA(GROUP_COLORS[track.group[base + j] % GROUP_COLORS.length], 0.28); ctx.beginPath(); ctx.arc(px[j], py[j], rp * 2.1, 0, 2 * Math.PI); ctx.fill(); }
     }
+    // Batched drawing: one path per colour (a stroke or fill call per robot made 100 robots slow).
     let drawnLinks = 0;
     if (links && layerOn.links) {
-      const win = Math.max(0.25, Number(speedSel.value) / 30);
+      const win = Math.max(0.25, Number(speedSel.value) / 30), AGES = 4;
+      const paths = new Map(), crosses = new Map(); // key code*AGES+age -> Path2D; code -> Path2D
       let i = lastAtOrBefore(links.t, t);
-      ctx.lineWidth = 1;
       for (; i >= 0 && links.t[i] > t - win && drawnLinks < 4000; i--, drawnLinks++) {
         const a = robotIndex.get(links.snd[i]), b = robotIndex.get(links.rcv[i]);
         if (a === undefined || b === undefined) continue;
-        const age = (t - links.t[i]) / win, code = links.code[i];
-        if (code === 0) { ctx.strokeStyle = hexA(LINK_DELIVERED, 0.85 * (1 - age) + 0.1); ctx.setLineDash([]); }
-        else { ctx.strokeStyle = hexA(REASON_COLORS[M.reasons[code - 1]] || "#555555", 0.9 * (1 - age) + 0.1); ctx.setLineDash([4, 3]); }
-        ctx.beginPath(); ctx.moveTo(px[a], py[a]); ctx.lineTo(px[b], py[b]); ctx.stroke();
-        if (code !== 0) { const mx = (px[a] + px[b]) / 2, my = (py[a] + py[b]) / 2; ctx.setLineDash([]); ctx.beginPath(); ctx.moveTo(mx - 3, my - 3); ctx.lineTo(mx + 3, my + 3); ctx.moveTo(mx + 3, my - 3); ctx.lineTo(mx - 3, my + 3); ctx.stroke(); }
+        const code = links.code[i], age = Math.min(AGES - 1, Math.floor((t - links.t[i]) / win * AGES)), key = code * AGES + age;
+        if (!paths.has(key)) paths.set(key, new Path2D());
+        const path = paths.get(key); path.moveTo(px[a], py[a]); path.lineTo(px[b], py[b]);
+        if (code !== 0) {
+          if (!crosses.has(code)) crosses.set(code, new Path2D());
+          const c = crosses.get(code), mx = (px[a] + px[b]) / 2, my = (py[a] + py[b]) / 2;
+          c.moveTo(mx - 3, my - 3); c.lineTo(mx + 3, my + 3); c.moveTo(mx + 3, my - 3); c.lineTo(mx - 3, my + 3);
+        }
+      }
+      ctx.lineWidth = 1;
+      for (const [key, path] of paths) {
+        const code = Math.floor(key / AGES), fade = 1 - (key % AGES) / AGES;
+        const color = code === 0 ? LINK_DELIVERED : (REASON_COLORS[M.reasons[code - 1]] || "#555555");
+        ctx.strokeStyle = hexA(color, 0.85 * fade + 0.1); ctx.setLineDash(code === 0 ? [] : [4, 3]); ctx.stroke(path);
       }
       ctx.setLineDash([]);
+      for (const [code, path] of crosses) { ctx.strokeStyle = REASON_COLORS[M.reasons[code - 1]] || "#555555"; ctx.stroke(path); }
     }
     if (layerOn.rays) {
       ctx.save(); ctx.beginPath(); ctx.rect(ax0, ay0, AW * arena.s, AH * arena.s); ctx.clip();
+      const clear = new Path2D(), seen = new Path2D();
       for (let j = 0; j < N; j++) {
         const d = track.tof[base + j]; if (Number.isNaN(d)) continue;
-        const th = track.th[base + j], c = Math.cos(th), s = Math.sin(th), det = track.det[base + j];
+        const th = track.th[base + j], c = Math.cos(th), s = Math.sin(th), path = track.det[base + j] ? seen : clear;
         const ex = px[j] + rp * c, ey = py[j] - rp * s;
-        ctx.strokeStyle = det ? "#e41a1c" : "#9e9e9e"; ctx.lineWidth = det ? 2 : 1;
-        ctx.beginPath(); ctx.moveTo(ex, ey); ctx.lineTo(ex + d * arena.s * c, ey - d * arena.s * s); ctx.stroke();
+        path.moveTo(ex, ey); path.lineTo(ex + d * arena.s * c, ey - d * arena.s * s);
       }
+      ctx.strokeStyle = "#9e9e9e"; ctx.lineWidth = 1; ctx.stroke(clear);
+      ctx.strokeStyle = "#e41a1c"; ctx.lineWidth = 2; ctx.stroke(seen);
       ctx.restore();
     }
     const ring = Math.max(1.5, Math.min(4, rp * 0.3));
     const tiny = rp < 4; // a few pixels: a plain disc in the colour of b (no outline, heading or s ring)
+    const fills = new Map(), rings = new Map(), outline = new Path2D(), heads = new Path2D(), crossed = new Path2D(), off = new Path2D();
+    const downs = [];
+    const add = (map, key) => { if (!map.has(key)) map.set(key, new Path2D()); return map.get(key); };
     for (let j = 0; j < N; j++) {
       const r = tr.robots[j], st = bel ? beliefAt(j, t) : { b: -1, s: -1 };
-      const down = crashedAt(r, t);
-      ctx.globalAlpha = down ? 0.45 : 1;
-      ctx.fillStyle = behaviorColor(st.b);
+      if (crashedAt(r, t)) { downs.push([j, st]); continue; }
+      const f = add(fills, st.b); f.moveTo(px[j] + rp, py[j]); f.arc(px[j], py[j], rp, 0, 2 * Math.PI);
+      if (tiny) continue;
+      if (st.s >= 0) { const g = add(rings, st.s); g.moveTo(px[j] + rp - ring / 2, py[j]); g.arc(px[j], py[j], rp - ring / 2, 0, 2 * Math.PI); }
+      outline.moveTo(px[j] + rp, py[j]); outline.arc(px[j], py[j], rp, 0, 2 * Math.PI);
+      const th = track.th[base + j]; heads.moveTo(px[j], py[j]); heads.lineTo(px[j] + rp * Math.cos(th), py[j] - rp * Math.sin(th));
+      if (radioOffAt(r, t)) { off.moveTo(px[j] + rp * 1.6, py[j]); off.arc(px[j], py[j], rp * 1.6, 0, 2 * Math.PI); }
+    }
+    for (const [k, path] of fills) { ctx.fillStyle = behaviorColor(k); ctx.fill(path); }
+    ctx.lineWidth = ring;
+    for (const [k, path] of rings) { ctx.strokeStyle = behaviorColor(k); ctx.stroke(path); }
+    ctx.strokeStyle = "#222"; ctx.lineWidth = 0.8; ctx.stroke(outline);
+    ctx.strokeStyle = "#111"; ctx.lineWidth = Math.max(1, rp * 0.18); ctx.stroke(heads);
+    for (const [j, st] of downs) { // crashed: faded, crossed
+      ctx.globalAlpha = 0.45; ctx.fillStyle = behaviorColor(st.b);
       ctx.beginPath(); ctx.arc(px[j], py[j], rp, 0, 2 * Math.PI); ctx.fill();
-      if (!tiny) {
-        if (st.s >= 0) { ctx.strokeStyle = behaviorColor(st.s); ctx.lineWidth = ring; ctx.beginPath(); ctx.arc(px[j], py[j], rp - ring / 2, 0, 2 * Math.PI); ctx.stroke(); }
-        ctx.strokeStyle = "#222"; ctx.lineWidth = 0.8; ctx.beginPath(); ctx.arc(px[j], py[j], rp, 0, 2 * Math.PI); ctx.stroke();
-        const th = track.th[base + j];
-        ctx.strokeStyle = "#111"; ctx.lineWidth = Math.max(1, rp * 0.18); ctx.beginPath(); ctx.moveTo(px[j], py[j]); ctx.lineTo(px[j] + rp * Math.cos(th), py[j] - rp * Math.sin(th)); ctx.stroke();
-      }
+      if (!tiny) { ctx.strokeStyle = "#222"; ctx.lineWidth = 0.8; ctx.stroke(); }
       ctx.globalAlpha = 1;
-      if (down) { ctx.strokeStyle = "#000"; ctx.lineWidth = 2; const q = rp * 0.9; ctx.beginPath(); ctx.moveTo(px[j] - q, py[j] - q); ctx.lineTo(px[j] + q, py[j] + q); ctx.moveTo(px[j] + q, py[j] - q); ctx.lineTo(px[j] - q, py[j] + q); ctx.stroke(); }
-      if (radioOffAt(r, t)) { ctx.strokeStyle = "#555"; ctx.lineWidth = 1.2; ctx.setLineDash([3, 3]); ctx.beginPath(); ctx.arc(px[j], py[j], rp * 1.6, 0, 2 * Math.PI); ctx.stroke(); ctx.setLineDash([]); }
-      if (layerOn.ids) { ctx.fillStyle = "#333"; ctx.font = "10px system-ui, sans-serif"; ctx.textAlign = "left"; ctx.textBaseline = "top"; ctx.fillText(String(r), px[j] + rp * 0.8, py[j] + rp * 0.6); }
+      const q = rp * 0.9; crossed.moveTo(px[j] - q, py[j] - q); crossed.lineTo(px[j] + q, py[j] + q); crossed.moveTo(px[j] + q, py[j] - q); crossed.lineTo(px[j] - q, py[j] + q);
+      if (radioOffAt(tr.robots[j], t)) { off.moveTo(px[j] + rp * 1.6, py[j]); off.arc(px[j], py[j], rp * 1.6, 0, 2 * Math.PI); }
+    }
+    ctx.strokeStyle = "#000"; ctx.lineWidth = 2; ctx.stroke(crossed);
+    ctx.strokeStyle = "#555"; ctx.lineWidth = 1.2; ctx.setLineDash([3, 3]); ctx.stroke(off); ctx.setLineDash([]);
+    if (layerOn.ids) {
+      ctx.fillStyle = "#333"; ctx.font = "10px system-ui, sans-serif"; ctx.textAlign = "left"; ctx.textBaseline = "top";
+      for (let j = 0; j < N; j++) ctx.fillText(String(tr.robots[j]), px[j] + rp * 0.8, py[j] + rp * 0.6);
     }
     // overlay: time, behavior, active faults
     const seg = segmentAt(t);
