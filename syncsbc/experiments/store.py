@@ -24,10 +24,11 @@ import json
 import os
 import time
 from pathlib import Path
-from typing import Any, Iterable, Iterator
+from typing import Any, Iterable
 
 from ..core.jsonable import jsonable
 from ..errors import UserError
+from ..measure.records import extract, iter_records, read_records  # the record format, read below experiments
 
 RESULTS = "results.jsonl"
 SUMMARY = "summary.csv"
@@ -37,65 +38,6 @@ LOCK = ".lock"
 
 #: Least time between two rewrites of summary.csv while a sweep runs, seconds.
 CSV_INTERVAL_S = 1.0
-
-
-def extract(summary: dict[str, Any], path: str) -> Any:
-    """The value at a dotted path of a summary (list items by index), or None where it does not exist."""
-    node: Any = summary
-    for part in path.split("."):
-        if isinstance(node, dict) and part in node:
-            node = node[part]
-        elif isinstance(node, list) and part.lstrip("-").isdigit() and -len(node) <= int(part) < len(node):
-            node = node[int(part)]
-        else:
-            return None
-    return node
-
-
-def iter_records(path: str | Path) -> Iterator[dict[str, Any]]:
-    """Each complete record of a ``results.jsonl``, streamed (a torn last line is skipped, the file left alone)."""
-    path = Path(path)
-    if not path.exists():
-        return
-    with open(path, "rb") as fh:
-        for number, line in enumerate(fh, start=1):
-            if not line.endswith(b"\n"):
-                return  # cut short by a kill: not a record
-            if not line.strip():
-                continue
-            try:
-                record = json.loads(line.decode("utf-8"))
-            except UnicodeDecodeError:
-                raise UserError(f"line {number} is not UTF-8 text (edited by hand?)", source=str(path)) from None
-            except (json.JSONDecodeError, RecursionError):
-                raise UserError(f"line {number} is not valid JSON (edited by hand?)", source=str(path)) from None
-            yield check_record(record, number, path)
-
-
-def check_record(record: Any, number: int, path: Path) -> dict[str, Any]:
-    """``record`` if it has the shape of a store record; else a UserError naming the file, line and field."""
-
-    def bad(why: str, field: str | None = None) -> UserError:
-        return UserError(f"line {number}{f', field {field}' if field else ''}: {why}", source=str(path))
-
-    if not isinstance(record, dict):
-        raise bad(f"expected a record (a JSON object), got {type(record).__name__}")
-    if not isinstance(record.get("id"), str) or not record["id"]:
-        raise bad("a record needs a non-empty string id", "id")
-    for key in ("params", "summary"):
-        if key in record and not isinstance(record[key], dict):
-            raise bad(f"expected an object, got {type(record[key]).__name__}", key)
-    if "overrides" in record and not (isinstance(record["overrides"], list) and all(isinstance(o, str) for o in record["overrides"])):
-        raise bad("expected a list of key=value strings", "overrides")
-    seed = record.get("seed")
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
-        raise bad(f"expected an integer, got {seed!r:.40}", "seed")
-    return record
-
-
-def read_records(path: str | Path) -> list[dict[str, Any]]:
-    """Every complete record of a ``results.jsonl``, in the order they were appended."""
-    return list(iter_records(path))
 
 
 def complete_size(path: Path, block: int = 1 << 16) -> int:

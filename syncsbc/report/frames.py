@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..core.frames import read_frame
+from ..measure.records import run_records
 from ..errors import UserError
 from . import rundir
 
@@ -108,10 +109,10 @@ def sweep_frame(store: str | Path) -> Any:
     if not results.is_file():
         raise UserError("not a sweep store: results.jsonl is missing", source=str(store))
     rows = []
-    for r in read_records(results):
-        row: dict[str, Any] = {"id": r.get("id"), "seed": r.get("seed"), "wall_time_s": r.get("wall_time_s")}
-        row.update({k: v for k, v in (r.get("params") or {}).items()})
-        row.update(_flatten(r.get("summary") or {}))
+    for r in run_records(results):
+        row: dict[str, Any] = {"id": r.id, "seed": r.seed, "wall_time_s": r.wall_time_s}
+        row.update(r.params)
+        row.update(_flatten(r.summary))
         rows.append(row)
     frame = pd.DataFrame(rows)
     for name in frame.columns:  # numbers with gaps (a run without Δ) are float columns with NaN
@@ -119,36 +120,6 @@ def sweep_frame(store: str | Path) -> Any:
         if frame[name].dtype == object and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
             frame[name] = pd.to_numeric(frame[name], errors="coerce").astype(float)
     return frame
-
-
-def read_records(path: Path) -> list[dict[str, Any]]:
-    """The records of a store's results.jsonl: every complete line (a line cut short by a kill is not one)."""
-    import json
-
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise UserError(f"cannot read: {exc}", source=str(path)) from None
-    out = []
-    for i, line in enumerate(text.split("\n")[:-1]):  # the piece after the last newline is incomplete
-        if line.strip():
-            try:
-                out.append(json.loads(line))
-            except json.JSONDecodeError as exc:
-                raise UserError(f"line {i + 1}: invalid JSON: {exc.msg}", source=str(path)) from None
-    return out
-
-
-def dotted(node: Any, path: str) -> Any:
-    """The value at a dotted path of nested dicts (list items by index), or None."""
-    for part in path.split("."):
-        if isinstance(node, dict) and part in node:
-            node = node[part]
-        elif isinstance(node, list) and part.lstrip("-").isdigit() and -len(node) <= int(part) < len(node):
-            node = node[int(part)]
-        else:
-            return None
-    return node
 
 
 def _flatten(node: dict[str, Any], prefix: str = "") -> dict[str, Any]:

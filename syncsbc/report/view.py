@@ -308,8 +308,7 @@ def write_run_view(run: RunDir | str | Path, out: str | Path | None = None, *, b
 
 def sweep_payload(store: Path, pages: dict[str, str]) -> dict[str, Any]:
     """The sweep page's table: one row per finished run (id, seed, parameters, metrics), and its page link."""
-    from .frames import dotted as extract
-    from .frames import read_records
+    from ..measure.records import run_records
 
     meta = {}
     if (store / "sweep.json").is_file():
@@ -317,16 +316,14 @@ def sweep_payload(store: Path, pages: dict[str, str]) -> dict[str, Any]:
             meta = json.loads((store / "sweep.json").read_text(encoding="utf-8"))
         except json.JSONDecodeError as exc:
             raise UserError(f"invalid JSON at line {exc.lineno}: {exc.msg}", source=str(store / "sweep.json")) from None
-    records = read_records(store / "results.jsonl")
-    param_keys = list(meta.get("param_keys") or sorted({k for r in records for k in (r.get("params") or {})}))
+    records = run_records(store / "results.jsonl")
+    param_keys = list(meta.get("param_keys") or sorted({k for r in records for k in r.params}))
     metrics = list(meta.get("metrics") or ["t_gt_s", "sync.delta_s", "messages.sent"])
     columns = ["id", "seed", *param_keys, *metrics, "wall_time_s"]
     rows = []
     for r in records:
-        params = r.get("params") or {}
-        summary = r.get("summary") or {}
-        rows.append(_finite([r.get("id"), r.get("seed"), *(params.get(k) for k in param_keys),
-                             *(extract(summary, m) for m in metrics), r.get("wall_time_s")]) + [pages.get(r.get("id"))])
+        rows.append(_finite([r.id, r.seed, *(r.params.get(k) for k in param_keys),
+                             *(r.value(m) for m in metrics), r.wall_time_s]) + [pages.get(r.id)])
     return {"kind": "sweep", "meta": {"name": meta.get("name", store.name), "dir": str(store),
                                        "source": meta.get("source"), "runs_planned": len(meta.get("runs") or []),
                                        "runs_finished": len(records)},
