@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> None:
     except RunFailure as exc:
         if debug:
             raise
-        err.print(f"[bold red]failed:[/] {exc}", highlight=False, soft_wrap=True)
+        err.print(f"[bold red]failed:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
         sys.exit(1)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)

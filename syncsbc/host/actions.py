@@ -15,15 +15,16 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import UserError
+from ..errors import RunFailure
 from ..protocols.base import Message
 
 _NUMBERS = (int, float)
 _BOOLS = (bool, np.bool_)
 
 
-class ProtocolError(UserError):
-    """A protocol answered an event with something the host cannot carry out.
+class ProtocolError(RunFailure):
+    """A protocol answered an event with something the host cannot carry out (a run failure: exit 1,
+    like a protocol that raises, :class:`~syncsbc.errors.ProtocolCrash`).
 
     ``robot``, ``local_s`` (the robot's local time, seconds), ``event`` and ``reason`` say what and
     where; ``check`` is the conformance check it fails (``well-formed``, or ``sizes`` for an undeclared
