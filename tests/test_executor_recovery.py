@@ -43,3 +43,46 @@ def test_a_dask_cluster_without_workers_says_so():
             DaskExecutor(cluster.scheduler_address, no_workers_timeout_s=1)
     finally:
         cluster.close()
+
+
+SCHEDULER = """
+import logging, time, distributed
+cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://",
+                                   host="127.0.0.1", dashboard_address=None, silence_logs=logging.CRITICAL)
+print(cluster.scheduler_address, flush=True)
+time.sleep(300)
+"""
+
+
+def test_a_lost_dask_scheduler_ends_the_sweep_with_one_line_exit_1(tmp_path):
+    """The scheduler (and its worker) SIGKILLed mid-sweep: `syncsbc sweep --dask` ends with one line, exit 1."""
+    pytest.importorskip("distributed")
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "scenarios" / "examples" / "aggregation-a1.yaml"
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text(f"name: lost\nscenario: {example}\nset:\n  duration_s: 600\nseeds: 2\n", encoding="utf-8")
+    cluster = subprocess.Popen([sys.executable, "-c", SCHEDULER], stdout=subprocess.PIPE, text=True)
+    try:
+        address = cluster.stdout.readline().strip()
+        assert address.startswith("tcp://127.0.0.1:"), address
+        run = subprocess.Popen([sys.executable, "-m", "syncsbc", "sweep", str(sweep), "--dask", address,
+                                "--out", str(tmp_path / "store")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 60  # the sweep has connected when its store exists
+        while not (tmp_path / "store" / "sweep.json").exists() and run.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+        time.sleep(1.0)
+        os.kill(cluster.pid, signal.SIGKILL)
+        _, err = run.communicate(timeout=90)
+    finally:
+        if cluster.poll() is None:
+            cluster.kill()
+        cluster.wait()
+    assert run.returncode == 1, err
+    assert "Traceback" not in err and "ERROR" not in err, err
+    failures = [line for line in err.splitlines() if line.startswith("failed:")]
+    assert len(failures) == 1 and "lost the Dask scheduler" in failures[0], err
+    assert err.rstrip().splitlines()[-1] == failures[0], err  # nothing after the one line

@@ -112,6 +112,15 @@ class LokyExecutor(Executor):
         self._pool.shutdown(wait=not abort, kill_workers=abort)
 
 
+def _quiet_loggers(prefix: str) -> list[tuple[logging.Logger, int]]:
+    """Set ``prefix`` and every logger below it that exists now to CRITICAL; returns the old levels."""
+    names = [prefix] + [n for n in logging.root.manager.loggerDict if n.startswith(prefix + ".")]
+    loud = [(logging.getLogger(n), logging.getLogger(n).level) for n in names]
+    for logger, _ in loud:
+        logger.setLevel(logging.CRITICAL)
+    return loud
+
+
 class DaskExecutor(Executor):
     """A Dask cluster: ``address`` is a scheduler (``tcp://HOST:PORT``) or ``local`` for a LocalCluster of
     ``workers`` single-threaded processes. An unreachable scheduler is a UserError after ``timeout_s``
@@ -123,6 +132,9 @@ class DaskExecutor(Executor):
 
         timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else timeout_s
         self._address = address
+        # The executor reports what matters itself (lost scheduler, no workers, lost workers) in one line;
+        # distributed's own client-side logs would add reconnect tracebacks, so they are quiet meanwhile.
+        self._loud = _quiet_loggers("distributed")
         self._no_workers_s = NO_WORKERS_TIMEOUT_S if no_workers_timeout_s is None else no_workers_timeout_s
 
         self._cluster = None
@@ -199,6 +211,9 @@ class DaskExecutor(Executor):
                 self._cluster.close()
         except Exception:  # closing after a lost scheduler must not hide why the sweep stopped
             pass
+        finally:
+            for logger, level in self._loud:
+                logger.setLevel(level)
 
 
 def make_executor(workers: int = 1, dask: str | None = None, timeout_s: float | None = None) -> Executor:
