@@ -67,3 +67,26 @@ def test_hostile_case(name: str, answers: dict[str, dict]) -> None:
     assert not got["stray"], f"files written outside the case's outputs: {got['stray'][:5]}"
     assert got["cpu_seconds"] <= CPU_S
     assert got["peak_extra_bytes"] <= MEMORY_B
+
+
+@pytest.mark.parametrize("command", ["plot", "render", "view"])
+def test_default_output_beside_a_read_only_run_is_refused_before_any_work(tmp_path, command):
+    """Without --out, plot/render/view write beside the run: a run directory that cannot be written is one
+    line naming the file, exit 2, before the run is read."""
+    if os.geteuid() == 0:  # root writes through permissions; a read-only bind needs privileges we may lack
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        if subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=1m", "tmpfs", str(ro)], capture_output=True).returncode:
+            pytest.skip("cannot make a read-only directory here (root ignores permissions and mount is not allowed)")
+        try:
+            out = subprocess.run([sys.executable, "-m", "syncsbc", command, str(ro)], capture_output=True, text=True, timeout=60)
+        finally:
+            subprocess.run(["umount", str(ro)], capture_output=True)
+    else:
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o555)
+        out = subprocess.run([sys.executable, "-m", "syncsbc", command, str(ro)], capture_output=True, text=True, timeout=60)
+    lines = [line for line in out.stderr.splitlines() if line.strip()]
+    assert out.returncode == 2 and len(lines) == 1, out.stderr
+    assert str(ro) in lines[0] and ("read-only" in lines[0] or "permission" in lines[0]), lines[0]

@@ -38,9 +38,11 @@ def prepare_run_dir(out: Path, force: bool) -> None:
             p.unlink()
 
 
-def check_file_out(out: Path | None) -> None:
-    """An output file option (plot, render, view) must not name a directory."""
+def check_file_out(out: Path | None, default: Path | None = None) -> None:
+    """An output file option (plot, render, view) must not name a directory, and the file it names (or,
+    without ``--out``, the ``default`` file beside the input) must be writable: checked before any work."""
     if out is not None and out.is_dir():
         raise UserError("is a directory; --out takes the file to write", source=str(out))
-    if out is not None:
-        ensure_writable_file(out)
+    target = out if out is not None else default
+    if target is not None:
+        ensure_writable_file(target)

@@ -28,7 +28,7 @@ def register(app: typer.Typer) -> None:
         from ..report.rundir import RunDir
         from .outdir import check_file_out
 
-        check_file_out(out)
+        check_file_out(out, default=run_dir / "metrics.png" if run_dir.is_dir() else None)
         run = RunDir(run_dir)
         target = out if out is not None else run.path / "metrics.png"
         if target.suffix.lower() not in FORMATS:

@@ -23,7 +23,7 @@ def register(app: typer.Typer) -> None:
 
         from .outdir import check_file_out
 
-        check_file_out(out)
+        check_file_out(out, default=run_dir / "run.gif" if run_dir.is_dir() else None)
         path = render_gif(run_dir, out, fps=fps, every=every, max_frames=max_frames, links=links, dpi=dpi,
                           progress=True)
         typer.echo(str(path))

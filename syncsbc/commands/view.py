@@ -17,5 +17,5 @@ def register(app: typer.Typer) -> None:
         from ..report.view import write_view
         from .outdir import check_file_out
 
-        check_file_out(out)
+        check_file_out(out, default=path / "view.html" if path.is_dir() else None)
         typer.echo(str(write_view(path, out)))
