@@ -3,9 +3,9 @@ installed ``syncsbc`` on PATH; Python blocks through this interpreter), in a scr
 the repository's scenarios/: among them a sweep into a store and a run and that store as DataFrames.
 
 Shortened by one explicit substitution, applied to every block before it runs: ``duration_s=60`` ->
-``duration_s=6`` (each run simulates 6 s instead of 60 s; the block's steps are all still run). The
-README's Python example runs the same way (``duration_s=90`` -> ``duration_s=9``). The other docs'
-blocks are not executed by a test yet.
+``duration_s=6`` (each run simulates 6 s instead of 60 s; the block's steps are all still run). The other
+pages' blocks (the README's included) are run by tests/test_docs_commands.py, which leaves this page to
+this test.
 """
 
 from __future__ import annotations
@@ -47,14 +47,3 @@ def test_every_block_of_results_md_runs(tmp_path):
     assert "protocol.stack" in printed and "network.loss.p" in printed  # the sweep's runs, grouped
     assert (tmp_path / "runs" / "esb-60" / "robots.csv").is_file()
 
-
-def test_readme_python_block_runs(tmp_path):
-    """The README's Python example, as written but for ``duration_s=90`` -> ``duration_s=9``."""
-    (tmp_path / "scenarios").symlink_to(ROOT / "scenarios")
-    found = [code for lang, code in blocks((ROOT / "README.md").read_text(encoding="utf-8")) if lang == "python"]
-    assert found
-    for code in found:
-        code = code.replace("duration_s=90", "duration_s=9")
-        proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)
-        assert proc.returncode == 0, proc.stderr
-    assert (tmp_path / "runs" / "esb" / "summary.json").is_file()
