@@ -38,9 +38,9 @@ def _d1_100(bands: str):
 
 def test_100_robot_dispersal_converges_under_its_bands_not_the_builtin():
     fitted = syncsbc.simulate(_d1_100("builtin:robots-100")).summary
-    assert fitted["t_gt_s"] == pytest.approx(70.7, abs=1.0)
+    assert fitted.t_gt_s == pytest.approx(70.7, abs=1.0)
     builtin = syncsbc.simulate(_d1_100("builtin")).summary
-    assert builtin["t_gt_s"] is None
+    assert builtin.t_gt_s is None
 
 
 @pytest.mark.parametrize("name,n", [("beyond-100", 100), ("beyond-1000", 1000)])

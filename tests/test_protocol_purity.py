@@ -19,6 +19,8 @@ def test_only_numpy_and_the_standard_library(path):
         elif isinstance(node, ast.ImportFrom):
             if node.level:  # relative: inside protocols
                 continue
+            if node.module == "syncsbc.protocols" or node.module.startswith("syncsbc.protocols."):
+                continue  # protocols under its installed name, as the examples (user code) must write it
             roots = [node.module.split(".")[0]]
         else:
             continue

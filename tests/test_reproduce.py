@@ -290,3 +290,14 @@ def test_reproduce_finds_its_experiments_from_a_wheel_install(tmp_path):
     listed = subprocess.run([sys.executable, "-m", "syncsbc", "reproduce", "--list"], cwd=tmp_path, env=env,
                             capture_output=True, text=True)
     assert listed.returncode == 0 and "stage2.yaml" in listed.stdout, listed.stderr
+
+
+def test_group_key_holds_nested_protocol_sections():
+    """stage1-tuned varies whole protocol sections, each with a mapping per component: groups still form."""
+    from syncsbc.experiments.stats import group_key, label
+
+    a = {"protocol": {"stack": "averaging", "belief": {"hyst": 1, "on": 0.42}}, "seed": 0}
+    b = {"protocol": {"belief": {"on": 0.42, "hyst": 1}, "stack": "averaging"}, "seed": 1}
+    assert group_key(a, ["protocol"]) == group_key(b, ["protocol"])
+    assert hash(group_key(a, ["protocol"]))
+    assert label(group_key(a, ["protocol"])[0]) == "averaging"

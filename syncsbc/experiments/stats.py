@@ -36,12 +36,17 @@ def mean_se(values: Iterable[float | None]) -> Stat:
 
 
 def group_key(params: dict[str, Any], keys: list[str]) -> tuple:
-    """A run's values of the varied ``keys`` (seeds pooled); mappings as sorted tuples."""
-    out = []
-    for k in keys:
-        v = params.get(k)
-        out.append(tuple(sorted(v.items())) if isinstance(v, dict) else v)
-    return tuple(out)
+    """A run's values of the varied ``keys`` (seeds pooled); mappings as sorted tuples, nested ones too
+    (a protocol section holds a mapping per component), lists as tuples."""
+    return tuple(_hashable(params.get(k)) for k in keys)
+
+
+def _hashable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return tuple(sorted((k, _hashable(v)) for k, v in value.items()))
+    if isinstance(value, list):
+        return tuple(_hashable(v) for v in value)
+    return value
 
 
 def label(value: Any) -> str:
