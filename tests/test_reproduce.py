@@ -129,8 +129,8 @@ def test_quick_reproduce_writes_report_figures_and_claims(tmp_path):
         png = out / "figures" / f"{name}.png"
         assert png.is_file() and png.read_bytes()[:4] == b"\x89PNG", name
         assert f"figures/{name}.png" in report
-    claims = report.split("## Claims", 1)[1].split("\n## ", 1)[0]
-    rows = [line for line in claims.splitlines() if line.startswith("| ") and not line.startswith("| claim")]
+    section = report.split("## Claims", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in section.splitlines() if line.startswith("| ") and not line.startswith("| claim")]
     assert len(rows) == len(claims.CLAIMS)
     by_text = {c.text: c for c in claims.CLAIMS}
     ran = {c.key for c in claims.CLAIMS if c.needs and set(c.needs) <= set(names)}
