@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from syncsbc.measure.sync import first_time, series_from_changes, sync_metrics
+from syncsbc.measure.sync import authors_metrics, first_time, series_from_changes, sync_metrics
 
 M = 3
 Y = 1
@@ -91,3 +91,43 @@ def test_first_time_of_a_step_function():
     assert first_time(times, values, np.array([1, 0]), t_min=3.0) == 3.0
     assert math.isnan(first_time(times, values, np.array([1, 0]), t_min=6.0))
     assert first_time(times, values, np.array([0, 1]), t_min=3.0) == 5.0
+
+
+def _authors(s_changes, messages=(), t_start=0.0, t_end=60.0):
+    times, s = series_from_changes(s_changes, M)
+    return authors_metrics(times, s, Y, t_start=t_start, t_end=t_end, message_times=[t for t, _, _ in messages],
+                           message_kinds=[k for _, k, _ in messages], message_senders=[r for _, _, r in messages])
+
+
+ON, OFF, WRONG = (False, True, False), (False,) * M, (True, False, False)
+
+
+def test_authors_rules_by_hand():
+    """Robot 0 concludes at 10 s, loses it at 20 s and concludes again at 30 s: its authors' t* is 30 s
+    (ours: 10 s). Robot 1 concludes at 12 s and holds. Robot 2 concludes at 40 s and drops at 50 s: it
+    is dropped (ours counts it at t_end). Messages count only while the sender does not hold y*."""
+    s_changes = [[(10.0, ON), (20.0, OFF), (30.0, ON)], [(12.0, ON)], [(40.0, ON), (50.0, WRONG)]]
+    messages = [(5.0, "state", 0), (15.0, "state", 0), (25.0, "gossip", 0), (35.0, "gossip", 0),
+                (11.0, "state", 1), (13.0, "state", 1), (45.0, "state", 2), (55.0, "gossip", 2)]
+    a = _authors(s_changes, messages)
+    assert a.t_star == [30.0, 12.0, None]
+    assert a.concluded == 2 and a.delta_s == pytest.approx(18.0)
+    assert a.messages_until_concluded == {"gossip": 2, "state": 2}  # 0 at 5 s and 25 s, 1 at 11 s, 2 at 55 s
+    ours = metrics([[] for _ in s_changes], s_changes, 0.0)
+    assert list(ours.t_star) == [10.0, 12.0, 40.0] and ours.delta_s == pytest.approx(30.0)
+
+
+def test_authors_t_star_starts_at_the_interval_and_ignores_later_samples():
+    a = _authors([[(2.0, ON)], [(8.0, ON), (70.0, OFF)]], t_start=5.0, t_end=60.0)
+    assert a.t_star == [5.0, 8.0] and a.delta_s == pytest.approx(3.0)
+    assert _authors([[(2.0, OFF)]]).delta_s is None and _authors([[(2.0, OFF)]]).concluded == 0
+
+
+@given(swarms)
+def test_authors_delta_never_exceeds_the_span_of_the_robots_it_keeps(s_changes):
+    a = _authors(s_changes)
+    kept = [t for t in a.t_star if t is not None]
+    assert a.concluded == len(kept)
+    assert (a.delta_s is None) == (not kept)
+    if kept:
+        assert a.delta_s == pytest.approx(max(kept) - min(kept)) and 0.0 <= a.delta_s <= 60.0

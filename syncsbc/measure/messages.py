@@ -6,7 +6,7 @@ come from the one record the medium wrote. "Copies" are the (message, receiver) 
 decided on; each original copy is delivered or dropped for one reason. Duplicated copies are counted
 apart.
 
-The columns used: ``t_s`` (event time, s), ``code``, ``bytes``, ``latency_s`` (s, NaN unless
+The columns used: ``t_s`` (event time, s), ``code``, ``sender``, ``bytes``, ``latency_s`` (s, NaN unless
 delivered), ``dup`` (bool), ``kind_code`` (index into ``kind_names``, a tuple of message kinds).
 """
 
@@ -87,6 +87,11 @@ def sends(cols: Columns) -> tuple[np.ndarray, list[str], np.ndarray]:
     sel = cols["code"] == SEND
     names = cols["kind_names"]
     return cols["t_s"][sel], [names[k] for k in cols["kind_code"][sel].tolist()], cols["bytes"][sel]
+
+
+def send_senders(cols: Columns) -> np.ndarray:
+    """The sending robot of every broadcast, in send order (as :func:`sends`)."""
+    return cols["sender"][cols["code"] == SEND]
 
 
 def rate_series(cols: Columns, duration_s: float, bin_s: float = 1.0) -> dict[str, np.ndarray]:

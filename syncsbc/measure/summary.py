@@ -3,7 +3,8 @@
 :class:`Summary` is the whole file; its blocks are :class:`SegmentBlock` (one per behavior segment),
 :class:`Switch`, :class:`MessagesBlock` (counts, drops by reason, duplicates, bytes, rates, latency and
 the same per message kind), :class:`SyncBlock` (the first segment's :class:`SyncSegment` at the top,
-every segment's under ``segments``), :class:`GroupsBlock` and :class:`RobotFault`. Field order is the
+every segment's under ``segments``; each with the authors' measurement as :class:`AuthorsSync`),
+:class:`GroupsBlock` and :class:`RobotFault`. Field order is the
 key order of the file. Times are seconds, distances metres; None is written as ``null``.
 
 * ``summary.to_json()`` -> the JSON object (plain types, NaN as None); :func:`dumps` -> the file's text.
@@ -174,6 +175,22 @@ class MessagesBlock(MessageStats):
 # ---- synchronization --------------------------------------------------------------------------------
 
 @dataclass
+class AuthorsSync(_Block):
+    """Synchronization of a segment by the authors' measurement rules (measure/sync.py
+    ``authors_metrics``), beside ours: t* is each robot's *latest* conclusion on the true class (the
+    start of its last stretch holding it, if it still holds it at the segment's end; None otherwise),
+    robots without one are dropped, Delta is max - min over the rest, and messages count per robot only
+    while that robot does not hold its conclusion."""
+
+    REQUIRED = ("t_star", "concluded", "delta_s")
+
+    t_star: list[float | None] = field(default_factory=list)  #: latest conclusion per robot, s (None: dropped)
+    concluded: int = 0  #: robots holding the true class at the segment's end
+    delta_s: float | None = None  #: max t* - min t* over those robots, s (None: no robot left)
+    messages_until_concluded: dict[str, int] | None = None  #: kind -> messages a robot sent before it concluded
+
+
+@dataclass
 class SyncSegment(_Block):
     """Synchronization of one behavior segment (measure/sync.py). A segment without t_GT, or of a
     behavior the classifier does not know, is *unmeasured*: only behavior, start_s, t_gt_s (None),
@@ -203,6 +220,7 @@ class SyncSegment(_Block):
     messages_until_convergence: dict[str, int] | None = None
     bytes_total: int | None = None
     bytes_until_convergence: int | None = None
+    authors: AuthorsSync | None = None  #: the same segment by the authors' measurement rules
 
     @property
     def measured(self) -> bool:
@@ -358,7 +376,7 @@ def load(cls: type[B], data: Any, source: str | None = None) -> B:
 
 
 _CLASSES = (Summary, SegmentBlock, Switch, RobotFault, Duplicates, Bytes, Rates, Latency, MessageStats,
-            MessagesBlock, SyncSegment, SyncBlock, GroupsBlock)
+            MessagesBlock, AuthorsSync, SyncSegment, SyncBlock, GroupsBlock)
 
 
 def json_schema() -> dict[str, Any]:

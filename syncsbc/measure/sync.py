@@ -13,6 +13,12 @@ lower bound and ``delta_censored`` is True; with no robot concluded Delta is NaN
 t - t_GT (positive: late). Messages (send times and kinds, optionally bytes) are counted in total
 and until convergence (the last t_i^*, or ``t_end`` when not all concluded). Pure numpy.
 
+Beside these, :func:`authors_metrics` measures by the authors' rules (summary.json's ``sync.authors``):
+t_i^* is the *latest* time robot i came to hold s_i = y* (the start of its last stretch, if it still
+holds it at ``t_end``; a robot that does not is dropped, not counted), Delta is max - min over the
+robots kept, and messages are counted per robot while that robot does not hold its conclusion
+(summed over robots).
+
 :func:`belief_series` turns the belief log's rows into these step functions and :func:`sync_block`
 measures every behavior segment of a run (summary.json's ``sync``).
 """
@@ -26,7 +32,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from ..core.jsonable import jsonable
-from .summary import SyncBlock, SyncSegment
+from .summary import AuthorsSync, SyncBlock, SyncSegment
 
 
 def series_from_changes(
@@ -175,6 +181,70 @@ def sync_metrics(
     )
 
 
+def _holds(times: np.ndarray, values: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """(T,) bool: the step function (times, values (T, M)) equals ``target`` from times[k] on."""
+    return np.all(np.asarray(values, dtype=bool) == np.asarray(target, dtype=bool), axis=-1)
+
+
+def latest_conclusion(times: np.ndarray, values: np.ndarray, target: np.ndarray, t_start: float,
+                      t_end: float) -> float:
+    """The start of the last stretch in which the step function equals ``target``, when that stretch is
+    still in force just before ``t_end``; a stretch begun before ``t_start`` counts at ``t_start``. NaN
+    when the function does not equal ``target`` just before ``t_end`` (the authors' ``latest_positive``
+    is then None)."""
+    times = np.asarray(times, dtype=float)
+    last = int(np.searchsorted(times, t_end, side="left")) - 1
+    match = _holds(times, values, target)
+    if last < 0 or not match[last]:
+        return math.nan
+    k = last
+    while k > 0 and match[k - 1]:
+        k -= 1
+    return float(max(times[k], t_start))
+
+
+def authors_metrics(
+    times: np.ndarray,
+    s: np.ndarray,
+    true_class: int,
+    *,
+    t_start: float,
+    t_end: float,
+    message_times: Sequence[float] = (),
+    message_kinds: Sequence[str] = (),
+    message_senders: Sequence[int] | None = None,
+) -> AuthorsSync:
+    """Synchronization of one interval [``t_start``, ``t_end``) by the authors' rules (stage2/esb.py and
+    esi.py ``check_quiet``/``cleanup``, stage1/Puresh.py ``binary_logger``): each robot's t* is its
+    :func:`latest_conclusion` on y*; robots without one are dropped; Delta = max - min of the rest (None
+    when no robot is left). ``messages_until_concluded``: per kind, the messages sent by a robot at a time
+    it did not hold s = y*, summed over robots (None without ``message_senders``). Seconds."""
+    times = np.asarray(times, dtype=float)
+    s = np.asarray(s, dtype=bool)
+    n, _, m = s.shape
+    y = np.zeros(m, dtype=bool)
+    y[true_class] = True
+    t_star = np.array([latest_conclusion(times, s[i], y, t_start, t_end) for i in range(n)])
+    kept = t_star[~np.isnan(t_star)]
+    delta = float(kept.max() - kept.min()) if kept.size else None
+    counts = None
+    if message_senders is not None:
+        mt = np.asarray(message_times, dtype=float)
+        senders = np.asarray(message_senders, dtype=np.int64)
+        kinds = list(message_kinds)
+        if not (mt.shape[0] == senders.shape[0] == len(kinds)):
+            raise ValueError("message_times, message_kinds and message_senders differ in length")
+        held = np.zeros(mt.shape[0], dtype=bool)
+        if len(times) and mt.size:
+            k = np.searchsorted(times, mt, side="right") - 1
+            ok = (k >= 0) & (senders >= 0) & (senders < n)
+            match = np.stack([_holds(times, s[i], y) for i in range(n)]) if n else np.zeros((0, len(times)), bool)
+            held[ok] = match[senders[ok], k[ok]]
+        counts = _count(kinds, ~held)
+    return AuthorsSync(t_star=[None if math.isnan(t) else float(t) for t in t_star], concluded=int(kept.size),
+                       delta_s=delta, messages_until_concluded=counts)
+
+
 def belief_series(rows: np.ndarray, n_robots: int, n_classes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(times (T,), b (N, T, M), s (N, T, M)): every robot's beliefs as step functions on one time grid,
     from belief-log rows in beliefs.csv's column order (time_s, robot, P, I, b, s per class, anomaly),
@@ -206,19 +276,22 @@ def sync_block(
     message_times: np.ndarray,
     message_kinds: Sequence[str],
     message_bytes: np.ndarray,
+    message_senders: np.ndarray | None = None,
 ) -> SyncBlock:
     """summary.json's ``sync`` block: :func:`sync_metrics` for every behavior segment (objects with
     ``behavior``, ``start_s``, ``end_s`` and ``t_gt_s``, seconds), over the messages sent within it.
 
     ``times``, ``b``, ``s``: the beliefs as from :func:`belief_series`; ``classes``: the class names in
     belief-vector order. A segment without t_GT, of a behavior not among ``classes``, or of a run without
-    beliefs is unmeasured. ``message_*``: every broadcast (send time s, kind, size bytes) in send order.
+    beliefs is unmeasured. ``message_*``: every broadcast (send time s, kind, size bytes, sending robot) in
+    send order; each measured segment also gets its :func:`authors_metrics` (``authors``).
     """
     n = b.shape[0]
     index = {c: i for i, c in enumerate(classes)}
     send_t = np.asarray(message_times, dtype=float)
     kinds = list(message_kinds)
     nbytes = np.asarray(message_bytes, dtype=np.int64)
+    senders = None if message_senders is None else np.asarray(message_senders, dtype=np.int64)
     blocks = []
     for seg in segments:
         if seg.t_gt_s is None or seg.behavior not in index or not len(times):
@@ -230,5 +303,11 @@ def sync_block(
             message_times=send_t[in_seg], message_kinds=[k for k, keep in zip(kinds, in_seg) if keep],
             message_bytes=nbytes[in_seg],
         )
-        blocks.append(SyncSegment.of(seg.behavior, seg.start_s, metrics))
+        segment = SyncSegment.of(seg.behavior, seg.start_s, metrics)
+        seg_kinds = [k for k, keep in zip(kinds, in_seg) if keep]
+        segment.authors = authors_metrics(
+            times, s, index[seg.behavior], t_start=seg.start_s, t_end=seg.end_s, message_times=send_t[in_seg],
+            message_kinds=seg_kinds, message_senders=None if senders is None else senders[in_seg],
+        )
+        blocks.append(segment)
     return SyncBlock.of_segments(blocks)

@@ -8,7 +8,7 @@ the blocks into the summary, in the order summary.json lists them.
 from __future__ import annotations
 
 from ..measure.groups import group_series, groups_block
-from ..measure.messages import messages_block, sends
+from ..measure.messages import messages_block, send_senders, sends
 from ..measure.summary import RobotFault
 from ..measure.sync import belief_series, sync_block
 from ..scenario import Scenario
@@ -30,7 +30,8 @@ def add_onboard_results(result: RunResult, onboard: Onboard, scenario: Scenario)
     times, b, s = belief_series(log.array(), n, len(classes))
     send_t, kinds, nbytes = sends(columns)
     summary.sync = sync_block(
-        times, b, s, result.segments, classes, message_times=send_t, message_kinds=kinds, message_bytes=nbytes
+        times, b, s, result.segments, classes, message_times=send_t, message_kinds=kinds, message_bytes=nbytes,
+        message_senders=send_senders(columns),
     )
     radius = scenario.network.radius_m
     g_times, g_counts = group_series(result.robots, n, radius)
