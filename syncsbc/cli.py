@@ -24,7 +24,7 @@ app = typer.Typer(
 )
 
 #: Modules of syncsbc.commands; each defines ``register(app)``. Heavy imports stay inside the commands.
-COMMAND_MODULES = ("run", "scenario", "calibrate", "plot", "render", "view", "learn", "check", "sweep", "tune", "reproduce", "results")
+COMMAND_MODULES = ("run", "scenario", "calibrate", "plot", "render", "view", "learn", "check", "sweep", "tune", "reproduce", "results", "live", "compare")
 
 _state = {"debug": False}
 

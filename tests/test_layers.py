@@ -24,14 +24,14 @@ LAYERS: dict[str, int] = {
     "measure": 2,
     "sim": 3, "net": 3, "learn": 3, "host": 3,
     "pipeline": 4,
-    "report": 5, "testing": 5,
+    "report": 5, "testing": 5, "live": 5,
     "experiments": 6,
     "commands": 7, "cli": 7, "__init__": 7, "__main__": 7,  # the entry points: anything
 }
 #: Same-layer imports that are allowed, as (importer part, imported part).
 SAME_LAYER: set[tuple[str, str]] = {
     (a, b) for a in ("commands", "cli", "__init__", "__main__") for b in ("commands", "cli", "__init__", "__main__")
-}
+} | {("live", "testing")}  # live mode checks its robots' events with the conformance kit's checkers
 
 
 @dataclass(frozen=True)
