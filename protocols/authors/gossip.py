@@ -31,7 +31,8 @@ class AuthorsGossipParams:
     """The authors' Boolean gossip and ESB conclusion (stage2/esb.py timers and constants)."""
 
     roll_s: float = param(0.8, "Epoch roll period (authors: 0.8).", "s", gt=0)
-    reread_s: float = param(0.25, "Period of the re-read of every in-range neighbour's last message (authors: 0.25).", "s", gt=0)
+    reread_s: float = param(0.25, "Period of the re-read of every in-range neighbour's last message (authors: 0.25).", "s",
+                             gt=0, le=3600)
     quiet_s: float = param(3.0, "Conclude once the gossip was not updated for more than this (authors: 3).", "s", ge=0)
     check_s: float = param(0.4, "Quiet check period (authors: 0.4).", "s", gt=0)
 

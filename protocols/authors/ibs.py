@@ -43,7 +43,7 @@ class AuthorsIbsParams:
     version: str = param("c95134a", "Stored esi.py to follow: c95134a (claim, settle, commit) or 5c8d1c2 (no tokens).",
                          choices=VERSIONS)
     token_ids: int = param(0, "Only robots with an id below this carry a membership token; 0 = all "
-                           "(the authors' one-character tokens cover 16 robots).", "robots", ge=0)
+                           "(the authors' one-character tokens cover 16 robots).", "robots", ge=0, le=65535)
 
     def __post_init__(self) -> None:
         check(self)
