@@ -10,16 +10,19 @@ import pytest
 
 from syncsbc.errors import UserError
 from syncsbc.protocols import ESI, make_stack
-from syncsbc.protocols.registry import STACKS
+from syncsbc.protocols.registry import RULES, STACKS, stacks_for
 from syncsbc.scenario import dump_scenario, load_scenario, scenario_from_dict
-from syncsbc.scenario.protocol import STACK_SECTIONS, component_section
+from syncsbc.scenario.protocol import STACK_SECTIONS, component_section, stack_section
+
+VARIANTS = [(rules, name) for rules in RULES for name in sorted(stacks_for(rules))]
 
 
-@pytest.mark.parametrize("name", sorted(STACKS))
-def test_each_stack_section_holds_exactly_its_components_with_their_defaults(name):
-    stack, section = STACKS[name], STACK_SECTIONS[name]
-    assert list(section.model_fields) == ["stack", *stack.COMPONENTS]
+@pytest.mark.parametrize("rules, name", VARIANTS)
+def test_each_stack_section_holds_exactly_its_components_with_their_defaults(rules, name):
+    stack, section = stacks_for(rules)[name], stack_section(name, rules)
+    assert list(section.model_fields) == ["stack", "rules", *stack.COMPONENTS]
     built = section()
+    assert (built.stack, built.rules) == (name, rules)
     for component, kind in stack.COMPONENTS.items():
         sub = getattr(built, component)
         assert type(sub) is component_section(kind)
@@ -106,9 +109,45 @@ def test_schema_shows_each_stack_and_component_with_units():
     schema = Scenario.model_json_schema()
     defs = schema["$defs"]
     assert {"EsbProtocol", "EsiProtocol", "SampleHoldProtocol", "GossipSection", "IbsSection"} <= set(defs)
-    assert set(defs["EsbProtocol"]["properties"]) == {"stack", *STACKS["esb"].COMPONENTS}
+    assert set(defs["EsbProtocol"]["properties"]) == {"stack", "rules", *STACKS["esb"].COMPONENTS}
     assert defs["EsbProtocol"]["properties"]["stack"]["const"] == "esb"  # editors tell the stacks apart
-    assert len(schema["properties"]["protocol"]["oneOf"]) == len(STACKS) + 2  # built-ins, module:Class, none
+    variants = len(STACKS) + len(stacks_for("authors"))
+    assert len(schema["properties"]["protocol"]["oneOf"]) == variants + 2  # built-ins (both rule sets), module:Class, none
+    assert defs["EsbProtocol"]["properties"]["rules"]["const"] == "ours"
     step = defs["ConsensusSection"]["properties"]["step_s"]
     assert step["unit"] == "s" and "Unit: s." in step["description"] and step["exclusiveMinimum"] == 0
     json.dumps(schema)
+
+
+def test_rules_default_to_ours_and_are_written_out():
+    sc = scenario_from_dict({"protocol": {"stack": "esb"}})
+    assert sc.protocol.rules == "ours" and "rules: ours" in dump_scenario(sc)
+    assert type(make_stack(sc.protocol, 0, 3)) is STACKS["esb"]
+
+
+@pytest.mark.parametrize("rules, name", [v for v in VARIANTS if v[0] != "ours"])
+def test_a_variant_under_other_rules_builds_from_its_own_section(rules, name):
+    sc = scenario_from_dict({"protocol": {"stack": name, "rules": rules}})
+    assert type(sc.protocol) is stack_section(name, rules)
+    robot = make_stack(sc.protocol, 2, 3)
+    assert type(robot) is stacks_for(rules)[name] and robot.robot_id == 2
+    assert load_scenario(None, [f"protocol.stack={name}", f"protocol.rules={rules}"]) == sc
+
+
+def test_rules_without_a_variant_or_unknown_name_protocol_rules(monkeypatch):
+    import syncsbc.scenario.protocol as section
+
+    monkeypatch.setitem(section._SECTIONS, "authors", {})  # as for a stack with no authors' variant
+    with pytest.raises(UserError, match=r"^<scenario>: protocol\.rules: stack esi has no authors' variant"):
+        scenario_from_dict({"protocol": {"stack": "esi", "rules": "authors", "ibs": {"nope": 1}}})
+    with pytest.raises(UserError, match=r"protocol\.rules: must be one of ours, authors, got 'theirs'"):
+        scenario_from_dict({"protocol": {"stack": "esb", "rules": "theirs"}})
+    with pytest.raises(UserError, match=r"protocol\.rules: unknown key"):
+        scenario_from_dict({"protocol": {"stack": "none", "rules": "authors"}})
+
+
+def test_check_refuses_rules_it_cannot_honour_with_one_line():
+    for args, fragment in ((["check", "esb", "--rules", "theirs"], "--rules: must be one of ours, authors, all"),
+                           (["check", "x:Y", "--rules", "authors"], "--rules: rules 'authors' apply to built-in stacks only")):
+        proc = subprocess.run([sys.executable, "-m", "syncsbc", *args], capture_output=True, text=True)
+        assert proc.returncode == 2 and fragment in proc.stderr and "Traceback" not in proc.stderr

@@ -1,6 +1,7 @@
-"""``syncsbc check [NAME|module:Class]``: run the protocol conformance checks.
+"""``syncsbc check [NAME|module:Class] [--rules ours|authors|all]``: run the protocol conformance checks.
 
-Every check runs and reports on its own. Exit 0 when every check passes, 1 when one fails (its
+``--rules authors`` checks the authors' variant of a built-in stack (every authors' variant when no
+NAME is given), ``--rules all`` both variants. Every check runs and reports on its own. Exit 0 when every check passes, 1 when one fails (its
 shrunk counterexample is printed as replayable JSON: the robot's events and the whole schedule),
 2 on a usage error (unknown protocol, bad option).
 """
@@ -29,10 +30,12 @@ def register(app: typer.Typer) -> None:
         save: Path = typer.Option(None, "--save", help="Also write failing counterexamples as JSON into this folder."),
         fail_fast: bool = typer.Option(False, "--fail-fast", help="Stop at the first check that fails."),
         shrink: bool = typer.Option(True, "--shrink/--no-shrink", help="Shrink counterexamples (--no-shrink: faster, longer ones)."),
+        rules: str = typer.Option("ours", "--rules", help="Variant of a built-in stack: ours, authors (the reference "
+                                  "implementation's rules) or all (both)."),
     ) -> None:
         """Check a protocol: deterministic, isolated, well formed, sizes declared, its own invariants, the
         shipped components' specifications, agreement, and liveness under loss."""
-        from syncsbc.protocols.registry import STACKS
+        from syncsbc.protocols.registry import RULES, canonical_name, resolve, stacks_for
         from syncsbc.scenario.plugins import PluginError, resolve_protocol
         from syncsbc.testing.checks import check_protocol
 
@@ -42,11 +45,25 @@ def register(app: typer.Typer) -> None:
             raise UserError("must be at least 2", source="--classes")
         if robots < 2:
             raise UserError("must be at least 2", source="--robots")
-        names = [protocol] if protocol else list(STACKS)
-        try:
-            targets = [(name, resolve_protocol(name)) for name in names]
-        except PluginError as exc:
-            raise UserError(str(exc), source="protocol") from None
+        if rules not in (*RULES, "all"):
+            raise UserError(f"must be one of {', '.join(RULES)}, all; got {rules!r}", source="--rules")
+        rule_sets = list(RULES) if rules == "all" else [rules]
+        targets = []
+        for rule_set in rule_sets:
+            names = [protocol] if protocol else list(stacks_for(rule_set))
+            for name in names:
+                if rule_set == "ours":
+                    try:
+                        targets.append((name, resolve_protocol(name)))
+                    except PluginError as exc:
+                        raise UserError(str(exc), source="protocol") from None
+                    continue
+                try:
+                    targets.append((f"{canonical_name(name)} (rules {rule_set})", resolve(name, rule_set)))
+                except LookupError as exc:
+                    raise UserError(str(exc), source="--rules") from None
+        if not targets:
+            raise UserError(f"no built-in stack has a variant under rules {rules} yet", source="--rules")
 
         console = Console(highlight=False)
         valid = True

@@ -44,7 +44,11 @@ def rows(cls: type[BaseModel] | None = None, path: str = "", in_protocol: bool =
         if subs:
             for sub in subs:
                 tag = sub.model_fields.get("kind") or sub.model_fields.get("model") or sub.model_fields.get("stack")
-                label = f"{where}[{tag.default}]" if tag is not None and len(subs) > 1 else where
+                rules = sub.model_fields.get("rules")  # a protocol stack under the authors' rules: authors:NAME
+                label = where
+                if tag is not None and len(subs) > 1:
+                    authors = rules is not None and rules.default != "ours"
+                    label = f"{where}[{rules.default}:{tag.default}]" if authors else f"{where}[{tag.default}]"
                 is_list = typing.get_origin(field.annotation) is list
                 yield from rows(sub, f"{label}{'.N' if is_list else ''}.", inside)
             continue
