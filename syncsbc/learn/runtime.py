@@ -1,4 +1,7 @@
-"""From a scenario's ``classifier`` section to a ready :class:`~syncsbc.learn.inference.WindowClassifier`."""
+"""From a scenario's ``classifier`` section to a ready :class:`~syncsbc.learn.windows.WindowClassifier`.
+
+torch is imported here only for a learned model (the oracle needs numpy alone), when the first one is built.
+"""
 
 from __future__ import annotations
 
@@ -6,8 +9,8 @@ import numpy as np
 
 from ..errors import UserError
 from ..scenario.classifier import DEFAULT_STRIDE, DEFAULT_WINDOW, ClassifierConfig
-from .inference import WindowClassifier, load_classifier
 from .oracle import OracleModel
+from .windows import WindowClassifier
 
 #: Relative tolerance between the checkpoint's training sample rate and the scenario's sensor rate.
 RATE_TOLERANCE = 0.05
@@ -18,6 +21,9 @@ def make_window_classifier(
 ) -> WindowClassifier:
     """Build the classifier a scenario asks for; ``rng`` feeds the oracle's draws.
 
+    ``config.inference == 'streaming'`` streams a TCN checkpoint whose window covers its receptive field
+    (:class:`~.streaming.StreamingClassifier`); anything else runs windowed.
+
     A checkpoint whose window differs from ``config.window``, or that was trained at a sample rate more
     than 5% away from ``sample_rate_hz`` (the scenario's ToF rate, Hz), is a :class:`UserError`.
     """
@@ -25,6 +31,9 @@ def make_window_classifier(
         window = config.window or DEFAULT_WINDOW
         stride = config.stride or DEFAULT_STRIDE
         return WindowClassifier(OracleModel(config.oracle, rng, window=window, stride=stride), n_robots)
+    from .inference import load_classifier
+    from .streaming import StreamingClassifier, streamable
+
     clf = load_classifier(config.model, max_batch=config.max_batch)
     if config.window is not None and config.window != clf.window:
         raise UserError(
@@ -37,4 +46,7 @@ def make_window_classifier(
             f"{sample_rate_hz:g} Hz",
             source="sensor.rate_hz",
         )
-    return WindowClassifier(clf, n_robots, stride=config.stride or clf.stride)
+    stride = config.stride or clf.stride
+    if config.inference == "streaming" and streamable(clf):
+        return StreamingClassifier(clf, n_robots, stride=stride)
+    return WindowClassifier(clf, n_robots, stride=stride)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field, field_validator
 
 from .base import Section
@@ -69,6 +71,15 @@ class ClassifierConfig(Section):
         description=(
             "Most windows per forward pass; a larger flush is chunked. On CPU, chunks of 1000 windows of the "
             "width-128 TCN ran at 0.6x the one-at-a-time rate (memory), chunks of 16-64 at parity."
+        ),
+    )
+    inference: Literal["streaming", "windowed"] = Field(
+        "streaming",
+        description=(
+            "How a TCN checkpoint classifies the windows: 'streaming' keeps each robot's per-layer activations "
+            "over its stream (a window costs its stride's new samples plus the window's first receptive-field "
+            "samples); 'windowed' runs every window through the whole network (the reference path). Both give "
+            "the same predictions to float rounding; other architectures and the oracle always run windowed."
         ),
     )
     oracle: OracleConfig = Field(default_factory=OracleConfig)
