@@ -34,7 +34,7 @@ def random_scene(n, seed, scale=True):
     return World(arena, robots, PhysicsConfig(), poses, [np.random.default_rng(i) for i in range(n)])
 
 
-BACKENDS = ["numpy", "pymunk"]
+BACKENDS = ["compiled", "numpy", "pymunk"]
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

@@ -326,3 +326,29 @@ def test_batch_row_mapping_survives_irregular_layouts_and_extra_bodies(monkeypat
     assert isinstance(world_mod._as_index([0, 3, 4]), np.ndarray)
     monkeypatch.setattr(world_mod, "_as_index", lambda rows: np.array(rows, dtype=np.intp))
     np.testing.assert_array_equal(trajectory(), reference)
+
+
+def test_compiled_transfers_match_numpy_arithmetic():
+    """The compiled read-back's headings are numpy's cos / sin of the angle, bit for bit, and the compiled
+    limit check agrees with the numpy one, NaN and infinity included."""
+    from syncsbc.sim import world as world_mod
+    from syncsbc.sim import world_compiled
+
+    world = random_world(30, seed=9)
+    rng = np.random.default_rng(4)
+    for _ in range(40):
+        world.set_commands(rng.uniform(-0.2, 0.2, 30), rng.uniform(-3, 3, 30))
+        world.step()
+        angle = world._state[:, 0]
+        np.testing.assert_array_equal(world.heading_vectors(), np.column_stack([np.cos(angle), np.sin(angle)]))
+    angles = np.random.default_rng(1).uniform(-2000.0, 2000.0, 20000)
+    state, head = np.zeros((angles.size, 6)), np.zeros((angles.size, 2))
+    flat = np.zeros((angles.size, 6))
+    flat[:, 0] = angles
+    world_compiled.read_state(flat, np.arange(angles.size), np.arange(6), state, head)
+    np.testing.assert_array_equal(head[:, 0], np.cos(angles))
+    np.testing.assert_array_equal(head[:, 1], np.sin(angles))
+    limits = (0.2, 3.0, 0.05)
+    for v, w in [([0.1, 0.2], [0.0, 0.0]), ([0.2], [0.1]), ([np.nan], [0.0]), ([0.0], [np.inf]), ([-0.1], [-3.0])]:
+        v, w = np.array(v, dtype=float), np.array(w, dtype=float)
+        assert world_compiled.within_limits(v, w, *limits) == world_mod._within_limits(v, w, *limits)

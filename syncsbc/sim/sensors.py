@@ -14,8 +14,10 @@ Reading. ``d + noise_frac * d * z`` with z standard normal, clipped to [0, range
 nothing in range is exactly ``range_m``. Robot i's z and dropout draws come from its own Generator,
 buffered in blocks, so adding robots or reading robots in another order never changes robot i's noise.
 
-Backends. ``"numpy"`` (the default; the fastest at 8, 100 and 1000 robots, see docs/world.md)
-intersects every ray analytically with the circles and the four wall lines, by one of three paths
+Backends. ``"compiled"`` (the default) runs the numpy backend's arithmetic compiled with numba
+(:mod:`syncsbc.sim.tof_compiled`), one call per batch of reads, testing only the robots near each
+sensor's cone; it returns the numpy backend's distances bit for bit. ``"numpy"`` (the fastest of the
+other two at 8, 100 and 1000 robots, see docs/world.md) intersects every ray analytically with the circles and the four wall lines, by one of three paths
 that compute the same numbers and differ only in what they skip: up to ``DENSE_MAX_PAIRS`` (robot,
 sensor) pairs, every ray against every robot; below ``KDTREE_MIN_ROBOTS`` robots, a cone test on every
 pair, then rays on the cone's robots up to a bound set by the nearest one; from then on, one scipy
@@ -36,6 +38,7 @@ import pymunk
 from scipy.spatial import cKDTree
 
 from ..scenario.world import SensorConfig
+from . import tof_compiled
 from .world import World
 
 #: Up to this many (robot, sensor) pairs in one call, every ray is tested against every robot at once.
@@ -61,12 +64,12 @@ class TofSensor:
         world: World,
         noise_rngs: Sequence[np.random.Generator],
         *,
-        backend: Literal["numpy", "pymunk"] = "numpy",
+        backend: Literal["compiled", "numpy", "pymunk"] = "compiled",
     ):
         if len(noise_rngs) != world.n:
             raise ValueError(f"need one noise Generator per robot ({world.n}), got {len(noise_rngs)}")
-        if backend not in ("numpy", "pymunk"):
-            raise ValueError(f"unknown sensor backend {backend!r}; expected 'numpy' or 'pymunk'")
+        if backend not in ("compiled", "numpy", "pymunk"):
+            raise ValueError(f"unknown sensor backend {backend!r}; expected 'compiled', 'numpy' or 'pymunk'")
         self.config = config
         self.world = world
         self.backend = backend
@@ -106,6 +109,13 @@ class TofSensor:
         # 0-d arrays: numpy takes them faster than Python floats.
         self._range, self._q = np.array(self.range_m), np.array(self._quantum)
         self._self_all = None  # _self_offsets(self._all), made on first use
+        self._compiled = backend == "compiled"
+        # The compiled backend: grid cells about a quarter of the cone's length (at least a body across).
+        self._cell = max(self.range_m / 4, 2 * r) if n > tof_compiled.GRID_MIN_ROBOTS else 0.0
+        self._geom = (
+            config.rays, r, world.width_m, world.height_m, self.range_m, self._tan_half, self._cos_half,
+            math.sin(half), self._cell,
+        )
 
     # ------------------------------------------------------------------ public API
     def read(self, robots: np.ndarray, return_hit: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
@@ -117,6 +127,8 @@ class TofSensor:
         idx = np.asarray(robots, dtype=np.intp).reshape(-1)
         if idx.size == 0:
             return (np.zeros(0), np.zeros(0, dtype=np.intp)) if return_hit else np.zeros(0)
+        if self._compiled:
+            return self._read_compiled(idx, return_hit)
         d, hit = self._true(idx)  # fancy-indexed copies: safe to modify
         L = self._range
         if self._noisy:
@@ -147,6 +159,9 @@ class TofSensor:
 
     def _true(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """true_distances for a non-empty (m,) intp index array."""
+        if self._compiled:
+            self._geometry(idx)
+            return self._dist[idx], self._hit[idx]
         compute = self._pymunk_distances if self.backend == "pymunk" else self._numpy_distances
         fresh = self.world.steps != self._cache_step  # the world moved: forget the last tick's distances
         self._cache_step = self.world.steps
@@ -161,6 +176,44 @@ class TofSensor:
                 self._dist[need], self._hit[need] = compute(need)
                 self._cached[need] = True
         return self._dist[idx], self._hit[idx]
+
+    # ------------------------------------------------------------------ compiled backend
+    def _geometry(self, idx: np.ndarray) -> None:
+        """Bring ``_dist`` / ``_hit`` of robots ``idx`` up to this tick (the same batches as ``_true``)."""
+        world = self.world
+        if world.steps != self._cache_step:  # the world moved: forget the last tick's distances
+            self._cache_step = world.steps
+            if world.n <= _ALL_AT_ONCE:
+                self._compiled_distances(self._all)
+                return
+            self._cached[:] = False
+        elif world.n <= _ALL_AT_ONCE:
+            return
+        need = idx[~self._cached[idx]]
+        if need.size:
+            self._compiled_distances(need)
+            self._cached[need] = True
+
+    def _compiled_distances(self, idx: np.ndarray) -> None:
+        hvec = self.world.heading_vectors()
+        head = hvec if idx is self._all else hvec[idx]
+        # The rays as the numpy backend makes them (a BLAS product: its rounding is part of the numbers).
+        u = self._rot @ head.T
+        tof_compiled.true_distances(idx, self.world.positions(), hvec, u, *self._geom, self._dist, self._hit)
+
+    def _read_compiled(self, idx: np.ndarray, return_hit: bool) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        self._geometry(idx)
+        if self._noisy:
+            if self._safe == 0:
+                self._refill()
+            self._safe -= 1
+        d = np.empty(idx.size)
+        hit = np.empty(idx.size, dtype=np.intp)
+        tof_compiled.readings(
+            idx, self._dist, self._hit, self._gain_u, self._at, self._noisy, self._dropout, self._quantum,
+            self.range_m, d, hit,
+        )
+        return (d, hit) if return_hit else d
 
     def origins(self, robots: np.ndarray) -> np.ndarray:
         """(m, 2) sensor positions (front body edge), metres."""

@@ -22,6 +22,7 @@ import numpy as np
 import pymunk
 
 from ..scenario.world import ArenaConfig, PhysicsConfig, RobotsConfig
+from . import world_compiled
 
 try:  # pymunk >= 7: batched get/set of body state; the per-body loop below is the fallback.
     from pymunk import batch as _batch
@@ -189,6 +190,10 @@ class World:
             [lay[F.ANGLE][0], lay[F.POSITION][0], lay[F.POSITION][0] + 1,
              lay[F.VELOCITY][0], lay[F.VELOCITY][0] + 1, lay[F.ANGULAR_VELOCITY][0]]
         )
+        self._get_cols_arr = np.array(
+            [lay[F.ANGLE][0], lay[F.POSITION][0], lay[F.POSITION][0] + 1,
+             lay[F.VELOCITY][0], lay[F.VELOCITY][0] + 1, lay[F.ANGULAR_VELOCITY][0]], dtype=np.intp
+        )
         lay_set = _batch.get_body_layout(self._fields_set)
         self._set_stride = lay_set.float_stride
         # Columns of a set record holding vx, vy, omega (adjacent: step() writes them as one slice).
@@ -197,15 +202,15 @@ class World:
             raise RuntimeError(f"unexpected pymunk batch layout {self._set_cols}")
         self._buf = _batch.Buffer()
         self._set_buf = _batch.Buffer()
-        self._ids_bytes = b""
+        self._ids = np.zeros(0, dtype=np.uintp)  # body ids the record rows are mapped for
 
     def _map_rows(self, ids: np.ndarray) -> None:
         """Rows of the batch records holding each robot body and each control body (by body id)."""
         row_of = {int(b): r for r, b in enumerate(ids)}
         body_rows = [row_of[b.id] for b in self._bodies]
         ctrl_rows = [row_of[c.id] for c in self._controls]
-        self._rows_body = _as_index(body_rows)
-        self._rows_ctrl = _as_index(ctrl_rows)
+        self._rows_body = np.array(body_rows, dtype=np.intp)
+        self._rows_ctrl = np.array(ctrl_rows, dtype=np.intp)
         # Bodies someone else added to the space keep their own velocities too.
         self._rows_other = np.setdiff1d(np.arange(len(ids)), body_rows + ctrl_rows)
         self._other_vel = np.zeros((self._rows_other.size, 3))
@@ -225,7 +230,7 @@ class World:
         w = np.asarray(omega_radps, dtype=float).reshape(-1)
         if v.shape != (self.n,) or w.shape != (self.n,):
             raise ValueError(f"commands must have shape ({self.n},), got {v.shape} and {w.shape}")
-        if not self._noisy and _within_limits(v, w, *self._limits):  # finite, and nothing to limit
+        if not self._noisy and world_compiled.within_limits(v, w, *self._limits):  # finite, nothing to limit
             self._v_cmd, self._w_cmd = v.copy(), w.copy()
             return
         if not math.isfinite(np.add.reduce(v) + np.add.reduce(w)):
@@ -251,22 +256,21 @@ class World:
         v = self._v_cmd
         # pymunk moves bodies with the velocity solved in the previous step, so the velocity solved now
         # moves the robot during the next step: aim it at the heading half way through that step.
-        mid = self._state[:, 0] + self._w_cmd * self._lead_s
-        hx, hy = np.cos(mid), np.sin(mid)
         if self._batch:
             if len(self.space.bodies) != self._n_space_bodies:  # someone added or removed a body:
                 self._read_state()  # remap first, a short record buffer would be read past its end
-            rec, rc = self._records, self._rows_ctrl
-            cx, cy, cw = self._set_cols
-            rec[rc, cx] = v * hx
-            rec[rc, cy] = v * hy
-            rec[rc, cw] = self._w_cmd
-            rec[self._rows_body, cx : cw + 1] = self._state[:, 3:6]  # robot bodies keep their own velocities
+            # Control bodies get the commands, robot bodies keep their own velocities (one compiled loop).
+            world_compiled.write_commands(
+                self._records, self._rows_ctrl, self._rows_body, self._set_cols[0], self._state, v, self._w_cmd,
+                self._lead_s,
+            )
             if self._rows_other.size:
-                rec[self._rows_other, cx : cw + 1] = self._other_vel
+                cx, cw = self._set_cols[0], self._set_cols[2]
+                self._records[self._rows_other, cx : cw + 1] = self._other_vel
             _batch.set_space_bodies(self.space, self._fields_set, self._set_buf)  # _set_buf views rec
         else:
-            vx, vy = (v * hx).tolist(), (v * hy).tolist()
+            mid = self._state[:, 0] + self._w_cmd * self._lead_s
+            vx, vy = (v * np.cos(mid)).tolist(), (v * np.sin(mid)).tolist()
             for ctrl, a, b, om in zip(self._controls, vx, vy, self._w_cmd.tolist()):
                 ctrl.velocity = (a, b)
                 ctrl.angular_velocity = om
@@ -280,15 +284,18 @@ class World:
             buf = self._buf
             buf.clear()
             _batch.get_space_bodies(self.space, self._fields_get, buf)
-            ids = bytes(buf.int_buf())
-            if ids != self._ids_bytes:
-                self._map_rows(np.frombuffer(ids, dtype=np.uintp))
-                self._ids_bytes = ids
+            ids = np.frombuffer(buf.int_buf(), dtype=np.uintp)
+            if not world_compiled.same_ids(ids, self._ids):
+                self._ids = ids.copy()
+                self._map_rows(self._ids)
             flat = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, self._get_stride)
-            state = np.array(flat[self._rows_body][:, self._get_cols])  # a copy: the buffer is reused
+            state = np.empty((self.n, 6))  # a new array each step: readers may keep the last one
+            hvec = np.empty((self.n, 2))
+            world_compiled.read_state(flat, self._rows_body, self._get_cols_arr, state, hvec)
             if self._rows_other.size:
                 self._other_vel = flat[self._rows_other][:, self._get_cols][:, 3:6]
         else:
+            hvec = None
             state = np.array(
                 [(b.angle, *b.position, *b.velocity, b.angular_velocity) for b in self._bodies], dtype=float
             ).reshape(self.n, 6)
@@ -297,7 +304,7 @@ class World:
         self._vel = state[:, 3:5]
         self._omega = state[:, 5]
         self._theta = None  # derived on first read after each step
-        self._hvec = None
+        self._hvec = hvec  # None: derived on first read
 
     # ------------------------------------------------------------------ reads (cached per step)
     def positions(self) -> np.ndarray:
