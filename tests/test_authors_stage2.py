@@ -360,3 +360,20 @@ def test_kit_agreement_and_liveness_hold_for_the_authors_stacks(name):
     report = check_protocol(AUTHORS_STACKS[name], seed=0, only=("agreement", "liveness"), shrink=False,
                             agreement_examples=1, liveness_examples=1, horizon_s=60.0)
     assert report.valid, [(r.name, r.detail) for r in report.results]
+
+
+def test_authors_esb_never_concludes_when_robots_boot_out_of_phase():
+    """Every roll of the robot ahead in phase is adopted by the others, and each adoption restarts their
+    quiet timer although no bit changes: with staggered boots nobody is ever quiet. In lockstep it concludes."""
+    from syncsbc.protocols import ESB
+    from syncsbc.testing import Harness, complete, noisy_predictions
+
+    def final(cls, start_s):
+        h = Harness([cls(i, 3) for i in range(4)], complete(4), predictions=noisy_predictions(1, 3, margin=3.0, noise=0.3),
+                    delay_s=0.01, start_s=start_s)
+        return h.run(30.0).final("s")
+
+    staggered = [0.0, 0.13, 0.29, 0.41]
+    assert final(AUTHORS_STACKS["esb"], staggered) == [(F, F, F)] * 4
+    assert final(AUTHORS_STACKS["esb"], [0.0] * 4) == [(F, T, F)] * 4
+    assert final(ESB, staggered) == [(F, T, F)] * 4
