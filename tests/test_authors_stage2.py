@@ -24,7 +24,7 @@ from syncsbc.protocols.sync.ibs import FREE, Lane
 from syncsbc.protocols.trigger import StateMessage
 
 T, F = True, False
-EXACT = {"alpha_end": 1.0, "ramp_steps": 0}  # P = the last prediction
+EXACT = {"alpha_start": 1.0, "alpha_end": 1.0, "ramp_steps": 1}  # alpha 1: P = the last prediction
 
 
 def sent(actions, kind=None):

@@ -14,6 +14,7 @@ step); the Sample-and-Hold counter rule then runs on (the new I, s_s). The very 
 I = P whether or not it fires. s is z at every quiet check that finds the gossip quiet and z not
 empty, and is cleared at every other check (the authors' ``latest_positive`` is reset to None there).
 The anomaly is the authors' raw count; the view shows max(count, 0) / (max(count, 0) + half).
+P is the authors' EWMA, whose alpha ramp restarts every 150 predictions (``smoothing.SawtoothEwma``).
 """
 
 from __future__ import annotations
@@ -25,13 +26,15 @@ import numpy as np
 from ..base import Action, Broadcast, Message, SetTimer
 from ..belief.sample_hold import SampleHoldBelief, SampleHoldParams
 from ..onehot import zero
-from ..stack import STEP, Stack
+from ..stack import STEP
 from ..stacks import gossip_bits_only_fall_within_epoch, gossip_epoch_never_decreases, sync_cleared_only_when_unsupported
 from ..stage1 import held_state_only_at_triggers
 from ..sync.gossip import GossipMessage
-from ..trigger import StateMessage, TriggerParams
+from ..trigger import StateMessage
 from ..wire import f32
 from .gossip import AuthorsAnomalyParams, AuthorsGossip, AuthorsGossipParams
+from .smoothing import AuthorsStack
+from .stage1 import AuthorsTriggerParams
 
 GOSSIP_ROLL = "gossip.roll"
 GOSSIP_REREAD = "gossip.reread"
@@ -65,10 +68,11 @@ def self_error(P: np.ndarray, I: np.ndarray) -> float:
     return float(d @ d)
 
 
-class AuthorsSampleHold(Stack):
-    """The authors' Sample-and-Hold step shared by their ESB and ESI: held state, last states heard, counter rule."""
+class AuthorsSampleHold(AuthorsStack):
+    """The authors' Sample-and-Hold step shared by their ESB and ESI: held state, last states heard, counter rule;
+    P is the authors' EWMA (``smoothing.SawtoothEwma``)."""
 
-    COMPONENTS = {**Stack.COMPONENTS, "trigger": TriggerParams, "belief": SampleHoldParams}
+    COMPONENTS = {**AuthorsStack.COMPONENTS, "trigger": AuthorsTriggerParams, "belief": SampleHoldParams}
 
     def _init_components(self, now: float) -> None:
         r = self.params.belief
