@@ -22,6 +22,7 @@ def register(app: typer.Typer) -> None:
         neighbours: str = typer.Option("trace", "--neighbours", help="'trace' (the recorded motion, replayed) or 'placement' (fixed graph)."),
         recording: Path = typer.Option(None, "--recording", help="Replay this recording (a live run's recorded/) instead of simulating first."),
         set_: list[str] = typer.Option([], "--set", help="Override key.path=value (repeatable)."),
+        check: bool = typer.Option(True, "--check/--no-check", help="Replay each robot's events through the conformance kit's checks (live.json)."),
         force: bool = typer.Option(False, "--force", help="Reuse a non-empty --out."),
         as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout instead of a table."),
     ) -> None:
@@ -47,7 +48,7 @@ def register(app: typer.Typer) -> None:
                 if (out_dir / sub).is_dir():
                     shutil.rmtree(out_dir / sub)
         options = LiveOptions(mode=mode, address=address, port_base=port_base, time_scale=time_scale,
-                              neighbours=neighbours, recording=recording)
+                              neighbours=neighbours, recording=recording, check=check)
         err = Console(stderr=True)
         if not as_json:
             err.print(f"live: {scenario.robots.count} robots ({mode}), {scenario.duration_s:g} s at {time_scale:g}x real time")
@@ -60,3 +61,11 @@ def register(app: typer.Typer) -> None:
 
             summary = Summary.from_json(json.loads((result.path / "summary.json").read_text(encoding="utf-8")))
             Console().print(summary_table(summary, result.path))
+            inv = result.live.get("invariants")
+            if inv is not None:
+                verdict = "no violation" if not inv["violations"] else f"{len(inv['violations'])} violation(s)"
+                Console().print(f"kit checks on {inv['events']} events: {verdict}")
+                for v in inv["violations"]:
+                    Console().print(f"  {v}", highlight=False)
+        if result.live.get("invariants", {}).get("violations"):
+            raise typer.Exit(1)

@@ -9,8 +9,8 @@ log (:mod:`.log`). Run it in an asyncio loop with :meth:`start`; several robots 
 bound when it goes).
 
 A process started again after a SIGKILL (incarnation > 0) comes back at once, as a restart: with the
-state its last checkpoint holds (``keep_state``; the robot pickles its protocol after every event
-when a restart with state is planned) or a fresh stack.
+state its last checkpoint holds (``keep_state``; when a restart with state is planned the robot pickles
+its protocol after an event at most every ``CHECKPOINT_S``) or a fresh stack.
 """
 
 from __future__ import annotations
@@ -42,6 +42,10 @@ from .log import RobotLog, read_log
 from .radio import LiveRadio
 from .recording import Recording
 from .trace import PositionTrace
+
+
+#: Checkpoint period, run seconds: a robot restarted with its state resumes from a state at most this old.
+CHECKPOINT_S = 0.25
 
 
 @dataclass
@@ -115,6 +119,7 @@ class LiveRobot:
             clock=shared.faults.clocks[r], factory=self._new_stack, on_view=self._view, observer=self._observe,
         )
         self.times, self.probs = shared.recording.predictions_of(r)
+        self._saved_s = -CHECKPOINT_S
         self.done = loop.create_future()
 
     def _new_stack(self, robot: int):
@@ -238,7 +243,9 @@ class LiveRobot:
         self.log.write("ev", local, kind, payload, [int(bool(x)) for x in after.b], [int(bool(x)) for x in after.s],
                        [float(x) for x in after.P])
         self.events += 1
-        if self.plan.checkpoint:
+        now = self.sched.now()
+        if self.plan.checkpoint and now - self._saved_s >= CHECKPOINT_S:
+            self._saved_s = now
             tmp = self.checkpoint_path.with_suffix(".tmp")
             tmp.write_bytes(pickle.dumps((self.events, self.host.protocol)))
             os.replace(tmp, self.checkpoint_path)
