@@ -41,3 +41,16 @@ def test_several_runs_per_bar_get_whiskers_and_their_n():
     assert "n=3" in texts and "n=1" in texts
     assert _errorbars(fig)
     assert any("n: runs per mean" in t.get_text() for t in fig.texts)
+
+
+def test_two_rule_sets_get_one_titled_part_each():
+    runs = [_run("esb", "A1", 1.0), _run("esi", "A1", 2.0)]
+    authors = [_run("esb", "A1", 5.0), _run("esi", "A1", 6.0)]
+    for r in authors:
+        r.params["protocol.rules"] = "authors"
+    fig = draw_figure(_result(runs + authors))
+    titles = [sub.get_suptitle() for sub in fig.subfigs]
+    assert titles == [f"Stage 2: sync delay and messages (rules: {r})" for r in ("ours", "authors")]
+    delta = [ax for ax in fig.axes if ax.get_ylabel().startswith("Delta")]
+    heights = [sorted(round(b.get_height(), 3) for c in ax.containers for b in c.patches) for ax in delta]
+    assert heights == [[1.0, 2.0], [5.0, 6.0]]  # each part draws only its own rule set's runs

@@ -105,9 +105,11 @@ def test_stage2_rules_follow_the_numbers():
 
 
 def test_claims_not_run_without_their_experiment():
-    verdicts = dict((c.key, v) for c, v in claims.judge_all({}))
-    assert verdicts["stage2-bound"].verdict == claims.NOT_RUN
-    assert verdicts["sbc"].verdict in (claims.REPRODUCED, claims.PARTLY, claims.NOT)
+    verdicts = {(c.key, rules): v for c, rules, v in claims.judge_all({})}
+    assert verdicts["stage2-bound", "ours"].verdict == claims.NOT_RUN
+    assert verdicts["stage2-bound", "authors"].verdict == claims.NOT_RUN
+    assert ("anomaly-halted", "authors") not in verdicts and ("sbc", "-") in verdicts
+    assert verdicts["sbc", "-"].verdict in (claims.REPRODUCED, claims.PARTLY, claims.NOT)
 
 
 def test_unknown_experiment_exits_2(capsys):
@@ -131,18 +133,24 @@ def test_quick_reproduce_writes_report_figures_and_claims(tmp_path):
         assert f"figures/{name}.png" in report
     section = report.split("## Claims", 1)[1].split("\n## ", 1)[0]
     rows = [line for line in section.splitlines() if line.startswith("| ") and not line.startswith("| claim")]
-    assert len(rows) == len(claims.CLAIMS)
+    assert len(rows) == sum(max(1, len(c.rules)) for c in claims.CLAIMS)
+    # both rule sets were run and compared
+    assert "| ours |" in section and "| authors |" in section
+    assert "explain the paper's numbers better" in report or "Neither rule set explains" in report
     by_text = {c.text: c for c in claims.CLAIMS}
     ran = {c.key for c in claims.CLAIMS if c.needs and set(c.needs) <= set(names)}
+    both = {n for n in names if "protocol.rules" in registry.build_sweep(registry.EXPERIMENTS[n], quick=True).param_keys}
+    assert {"size-radius", "beyond-100", "beyond-1000"} <= both
     for row in rows:
         cells = [c.strip() for c in re.split(r"(?<!\\)\|", row)[1:-1]]
         claim = by_text[cells[0].replace("\\|", "|")]
-        verdict = cells[3].strip("*")
+        verdict = cells[4].strip("*")
         assert verdict in (claims.REPRODUCED, claims.PARTLY, claims.NOT, claims.NOT_RUN)
-        if claim.key in ran:
-            assert verdict != claims.NOT_RUN and re.search(r"\d", cells[2]), row
+        # a claim is run under the authors' rules exactly when all its experiments vary the rule set
+        if claim.key in ran and (cells[2] != "authors" or set(claim.needs) <= both):
+            assert verdict != claims.NOT_RUN and re.search(r"\d", cells[3]), row
         elif claim.needs:
-            assert verdict == claims.NOT_RUN
+            assert verdict == claims.NOT_RUN, row
     # a rerun finds every run stored and simulates nothing
     stored = {n: (out / n / "results.jsonl").read_bytes() for n in names}
     with pytest.raises(SystemExit) as exc:
@@ -214,7 +222,7 @@ def test_stage1_why_names_the_window_and_the_ewma_diagnostic():
                        "stage1-ewma-first": runner.Result(None, None, Path("."), first)})
     assert v.verdict == claims.NOT
     assert "27.3 s after boot" in v.why and "after t_GT in 100% of the runs" in v.why
-    assert "the order becomes sample_hold 6.0 s" in v.why and "first prediction: sample_hold 6.0 s" in v.ours
+    assert "the order becomes sample_hold 6.0 [n=1]" in v.why and "first prediction: sample_hold 6.0 [n=1]" in v.ours
 
 
 def test_split_claim_reads_radio_groups_and_size_radius_evidence():
@@ -237,7 +245,7 @@ def test_split_claim_reads_radio_groups_and_size_radius_evidence():
     # splitting hurts ESI (9 s against 1 s), but the run that split was dispersing, not aggregating
     assert v.verdict == claims.PARTLY and "one radio group" in v.why and "not aggregating" in v.why
     assert "aggregation 1.00" in v.ours and "dispersal 1.50" in v.ours
-    assert "1 ESI runs: dispersal" in v.why and "9.00 s against 1.00 s" in v.why
+    assert "1 ESI runs: dispersal" in v.why and "9.00 [n=1] against 1.00 [n=1]" in v.why
     alone = _verdict(claims.judge_stage2_split, {"stage2": results["stage2"]})
     assert alone.verdict == claims.NOT and "size-radius" not in alone.why
 
@@ -301,3 +309,80 @@ def test_group_key_holds_nested_protocol_sections():
     assert group_key(a, ["protocol"]) == group_key(b, ["protocol"])
     assert hash(group_key(a, ["protocol"]))
     assert label(group_key(a, ["protocol"])[0]) == "averaging"
+
+
+def _sync_run(stack, rules, delta, concluded, n=8, t_gt=20.0, authors_delta=None):
+    sync = {"delta_s": delta, "n_robots": n, "concluded": concluded, "messages_until_convergence": {"s": 10},
+            "authors": {"t_star": [], "concluded": concluded, "delta_s": authors_delta,
+                        "messages_until_concluded": {"s": 4}}}
+    return _run({"protocol.stack": stack, "protocol.rules": rules},
+                {"t_gt_s": t_gt, "sync": sync, "messages": {"sent": 10}}, {"duration_s": 120})
+
+
+def test_one_censored_delta_in_tables_and_claims():
+    """A run where no robot concluded scores t_end - t_GT in the table (not dropped) and counts as censored,
+    as in the claims; the authors' measure drops it."""
+    runs = [_sync_run("esb", "ours", 0.5, 8, authors_delta=0.4), _sync_run("esb", "ours", None, 0),
+            _sync_run("esb", "ours", 30.0, 6, authors_delta=2.0)]
+    sweep = type("S", (), {"param_keys": ["protocol.stack"], "specs": runs})()
+    exp = registry.EXPERIMENTS["stage2"]
+    from syncsbc.experiments import report
+
+    lines = report.markdown_table(runner.Result(exp, sweep, Path("."), runs))
+    head = [c.strip() for c in lines[0].strip("|").split("|")]
+    row = dict(zip(head, [c.strip() for c in lines[2].strip("|").split("|")]))
+    assert row["runs"] == "3" and row["censored"] == "2/3"
+    assert row["Delta (s; censored: to the end)"].startswith(f"{(0.5 + 100.0 + 30.0) / 3:.2f} ± ")
+    assert row["Delta, authors' measure (s)"].startswith("1.20 ± ") and row["Delta, authors' measure (s)"].endswith("(n=2)")
+    assert claims.pooled(runs, measures.delta_or_end_s).mean == pytest.approx((0.5 + 100.0 + 30.0) / 3)
+    no_gt = _run({}, {"t_gt_s": None, "sync": {"n_robots": 8, "concluded": 0}}, {"duration_s": 120})
+    assert math.isnan(measures.delta_or_end_s(no_gt))
+
+
+def test_claims_are_judged_per_rule_set_and_compared():
+    runs = []
+    for rules, esb in (("ours", 0.2), ("authors", 8.0)):
+        for ctrl in ("C1", "A1", "D1"):
+            for stack, d in (("pure_sh", 12.0), ("esb", esb), ("esi", 0.4)):
+                r = _sync_run(stack, rules, d, 8)
+                r.params["behavior.schedule.0.controller"] = ctrl
+                runs.append(r)
+    results = {"stage2": runner.Result(registry.EXPERIMENTS["stage2"], None, Path("."), runs)}
+    verdicts = claims.judge_all(results)
+    bound = {rules: v for c, rules, v in verdicts if c.key == "stage2-bound"}
+    assert bound["ours"].verdict == claims.REPRODUCED and bound["authors"].verdict == claims.NOT
+    assert "ESB (s) 0.20 [n=1]/0.20 [n=1]/0.20 [n=1]" in bound["ours"].ours
+    text = claims.compare_rules(results, verdicts)
+    assert "Our rules explain the paper's numbers better" in text, text
+    only = {"stage2": runner.Result(registry.EXPERIMENTS["stage2"], None, Path("."),
+                                    [r for r in runs if r.params["protocol.rules"] == "ours"])}
+    assert "Only our rules were run" in claims.compare_rules(only, claims.judge_all(only))
+
+
+def test_report_header_warns_of_several_code_versions():
+    from syncsbc.experiments import report
+
+    assert report._version_warning(["0.1.0+gabc"]) == []
+    loud = " ".join(report._version_warning(["0.1.0+gabc", "0.1.0+gdef.dirty"]))
+    assert "WARNING: the runs come from 2 code versions" in loud and "uncommitted code (0.1.0+gdef.dirty)" in loud
+
+
+def test_stage1_why_under_the_authors_rules_does_not_blame_normalisation():
+    scen = {"protocol": {"stack": "x", "rules": "authors"}, "classifier": {"window": None}, "sensor": {"rate_hz": 22.0}}
+
+    def run(stack, delay):
+        return _run({"protocol.stack": stack}, {"t_gt_s": 10.0, "sync": {"t_gt": 10.0, "t_end": 90.0,
+                                                                        "formation_delay_s": [delay]}}, scen)
+    runs = [run("sample_hold", 20.0), run("averaging", 25.0), run("entropy", 5.0), run("variance", 30.0)]
+    v = _verdict(claims.judge_stage1, {"stage1": runner.Result(None, None, Path("."), runs)})
+    assert v.verdict == claims.NOT and "un-normalised P above 0.5" in v.why and "normalising P" not in v.why
+
+
+def test_a_stage2_claim_without_runs_of_a_stack_cannot_be_scored():
+    runs = [_sync_run(stack, "ours", 0.3, 8) for stack in ("pure_sh", "esb")]
+    for r in runs:
+        r.params["behavior.schedule.0.controller"] = "A1"
+    results = {"stage2": runner.Result(registry.EXPERIMENTS["stage2"], None, Path("."), runs)}
+    rows = {(c.key, rules): v for c, rules, v in claims.judge_all(results)}
+    for key in ("stage2-bound", "stage2-pure", "stage2-messages", "stage2-split"):
+        assert rows[key, "ours"].verdict == claims.NOT and "cannot score" in rows[key, "ours"].why, key

@@ -159,3 +159,20 @@ def test_a_trial_left_running_by_a_killed_tune_is_failed_and_not_counted(tmp_pat
     assert code == 0, err
     states = [t.state.name for t in optuna.load_study(study_name="tiny-sample_hold", storage=storage).trials]
     assert states == ["FAIL", "COMPLETE", "COMPLETE"]
+
+
+def test_a_tune_of_the_authors_rules_searches_their_parameters(tmp_path):
+    """With protocol.rules: authors in ``set`` the space names the authors' variant's parameters; ours
+    does not have them. The shipped tune file of the authors' rules loads."""
+    space = "strategies: [averaging]\nspace: {averaging: {belief.ep: [0.05, 0.95], belief.hyst: [1, 10]}}\n"
+    tiny = TINY.replace("strategies: [sample_hold]\n", "").replace(" protocol.smoothing.ramp_steps: 0,", "")
+    path = tmp_path / "t.yaml"
+    path.write_text(tiny.replace("duration_s: 16}", "duration_s: 16, protocol.rules: authors}") + space)
+    loaded = load_tune(path)
+    assert [p.name for p in loaded.spaces["averaging"]] == ["belief.ep", "belief.hyst"]
+    assert all(s.scenario["protocol"]["rules"] == "authors" for s in loaded.specs["averaging"])
+    path.write_text(tiny + space)
+    with pytest.raises(UserError, match="belief.ep: not a parameter of stack averaging"):
+        load_tune(path)
+    shipped = load_tune(ROOT / "scenarios" / "sweeps" / "tune-stage1-authors.yaml")
+    assert set(shipped.spaces) == {"sample_hold", "averaging", "entropy", "variance"}

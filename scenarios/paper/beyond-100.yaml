@@ -19,5 +19,6 @@ set:
   metrics.bands: "builtin:robots-100"
 grid:
   protocol.stack: [esb, esi]
+  protocol.rules: [ours, authors]
 seeds: 1
 metrics: [t_gt_s, sync.concluded, sync.delta_s, messages.sent]

@@ -18,5 +18,6 @@ set:
   metrics.bands: "builtin:robots-1000"
 grid:
   protocol.stack: [esb, esi]
+  protocol.rules: [ours, authors]
 seeds: 1
 metrics: [t_gt_s, sync.concluded, sync.delta_s, messages.sent]

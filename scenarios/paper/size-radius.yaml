@@ -2,7 +2,7 @@
 # ESI. The paper's point is network density ("increasing the number of robots increases network
 # density"), so the arena stays the default 1.71 m x 1.42 m for every size, and each size is scored
 # with convergence bands fitted at that size (builtin = 8 robots; docs/metrics.md). Each cell pools
-# three behaviors x three random placements: 9 runs, as the paper's figure.
+# three behaviors x three random placements: 9 runs, as the paper's figure; under both rule sets.
 name: size-radius
 scenario: ../examples/aggregation-a1.yaml
 set:
@@ -16,5 +16,6 @@ grid:
   protocol.stack: [esb, esi]
   network.radius_m: [0.3, 0.8, 1.2]
   behavior.schedule.0.controller: [C1, A1, D1]
+  protocol.rules: [ours, authors]
 seeds: 3
 metrics: [t_gt_s, sync.concluded, sync.delta_s, messages.sent]

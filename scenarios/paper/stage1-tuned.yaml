@@ -2,8 +2,9 @@
 # found (as the paper tuned them with Optuna): scenarios/sweeps/tune-stage1.yaml, 40 trials per
 # strategy (oracle classifier, A1/C1/D1 x 2 seeds, 90 s, early_weight 2, miss_penalty_s 10; 8.4 min
 # with --workers 2 on the idle 2-core machine). Parameters copied from its best-STRATEGY.yaml files;
-# bundled TCN here, as in stage1.yaml. The tune's best objectives (s): sample_hold 22.88, averaging
-# 27.30, entropy 15.65, variance 21.73, none with an early belief. Every on-threshold went to within
+# bundled TCN here, as in stage1.yaml, and 10 seeds (the Stage-1 claim is judged on these runs).
+# The tune's best objectives (s): sample_hold 22.88, averaging 27.30, entropy 15.65, variance 21.73,
+# none with an early belief. Every on-threshold went to within
 # 0.013 of the bottom of its search space (set by the off-threshold) and every hysteresis to 1: with the
 # first prediction after t_GT nothing is ever early, so the objective only rewards believing sooner.
 # Run it:  syncsbc reproduce stage1-tuned   (or: syncsbc sweep scenarios/paper/stage1-tuned.yaml)
@@ -22,5 +23,5 @@ grid:
     - {stack: entropy, belief: {hyst: 1, on: 0.3222517062507915}}
     - {stack: variance, belief: {hyst: 1, max_d: 0.49184995853974267, on: 0.3218958691252479}}
   behavior.schedule.0.controller: [C1, A1, D1]
-seeds: 3
+seeds: 10
 metrics: [t_gt_s, sync.swarm_formation_delay_s, sync.false_positives, sync.concluded]

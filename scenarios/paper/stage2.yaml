@@ -1,5 +1,6 @@
 # Paper experiment: Stage 2, sync delay Delta and message counts of PureSH, ESB and ESI x three
-# behaviors, authors' grid placement, 0.8 m radius, bundled TCN, 3 seeds.
+# behaviors x both rule sets (ours, the authors'), authors' grid placement, 0.8 m radius, bundled TCN,
+# 10 seeds.
 name: stage2
 scenario: ../examples/aggregation-a1.yaml
 set:
@@ -9,5 +10,6 @@ set:
 grid:
   protocol.stack: [pure_sh, esb, esi]
   behavior.schedule.0.controller: [C1, A1, D1]
-seeds: 3
+  protocol.rules: [ours, authors]
+seeds: 10
 metrics: [t_gt_s, sync.concluded, sync.delta_s, sync.delta_censored, messages.sent]

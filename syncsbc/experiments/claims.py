@@ -11,16 +11,16 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from importlib import resources
 from typing import Any, Callable
 
 import numpy as np
 
-from .measures import (CTRL, MEASURES, Run, anomalous_belief, anomaly_final, belief_spread_s, concluded_fraction,
+from .measures import (CTRL, MEASURES, RULE_SETS, Run, anomalous_belief, anomaly_final, belief_spread_s, concluded_fraction,
                        delta_or_end_s, delta_s, first_prediction_s, formation_error_s, groups_mean,
-                       messages_until_convergence, stack_of)
+                       messages_until_convergence, rules_of, stack_of)
 from .runner import Result
 from .stats import Stat, mean_se, pooled
 
@@ -35,6 +35,18 @@ class Num(float):
 
     def __format__(self, spec: str) -> str:
         return "n/a" if not math.isfinite(self) else float.__format__(self, spec or ".2f")
+
+
+class Mean(Num):
+    """A mean shown as :class:`Num` followed by its n: ``2.08 [n=9]``."""
+
+    def __new__(cls, stat: Stat) -> "Mean":
+        obj = super().__new__(cls, stat.mean)
+        obj.n = stat.n
+        return obj
+
+    def __format__(self, spec: str) -> str:
+        return f"{Num.__format__(self, spec)} [n={self.n}]"
 
 
 @lru_cache(maxsize=1)
@@ -101,6 +113,7 @@ class Claim:
     needs: tuple[str, ...]
     judge: Callable[[dict[str, Result]], Finding]
     optional: tuple[str, ...] = ()  #: experiments the judge uses when they were run
+    rules: tuple[str, ...] = RULE_SETS  #: the rule sets it is judged under, one row each (() : one row, rules -)
 
 
 def _list(items, fmt: Callable[[Any], str], sep: str = ", ") -> str:
@@ -162,7 +175,7 @@ def late_fraction(runs: list[Run]) -> float:
 
 
 def _ranked(ranking: list[tuple[str, Stat]]) -> str:
-    return _list(ranking, lambda kv: f"{kv[0]} {kv[1].mean:.1f} s")
+    return _list(ranking, lambda kv: f"{kv[0]} {Mean(kv[1]):.1f}")
 
 
 def judge_stage1(results: dict[str, Result]) -> Finding:
@@ -186,7 +199,8 @@ def judge_stage1(results: dict[str, Result]) -> Finding:
     why: list[Part] = [("stage1.not", {"best": order[0], "which": which})]
     first_s, late = first_prediction_s(runs[0].scenario), late_fraction(runs)
     if math.isfinite(first_s) and math.isfinite(late):
-        why.append(("stage1.window", {"first_prediction_s": first_s, "late_percent": 100 * late}))
+        window = "stage1.window-authors" if rules_of(runs[0]) == "authors" else "stage1.window"
+        why.append((window, {"first_prediction_s": first_s, "late_percent": 100 * late}))
     if first_rank:
         why.append(("stage1.first-order", {"first": _ranked(first_rank)}))
         ties = []
@@ -202,23 +216,30 @@ def judge_stage1(results: dict[str, Result]) -> Finding:
 
 # ---- Stage 2 ----------------------------------------------------------------------------------------
 
-def per_behavior(runs: list[Run], stack: str, fn=None) -> dict[str, Stat]:
-    """{controller: Stat of ``fn`` (default Delta)} of one stack's runs, per behavior that was run."""
-    fn = fn or delta_s
-    return {c: pooled(runs, fn, protocol__stack=stack, behavior__schedule__0__controller=c)
-            for c in BEHAVIORS if any(r.params.get(CTRL) == c for r in runs)}
+def per_behavior(runs: list[Run], stack: str, fn=None, *, required: bool = False) -> dict[str, Stat]:
+    """{controller: Stat of ``fn`` (default Delta)} of one stack's runs, per behavior that was run;
+    ``required``: a behavior with no value for the stack is a ValueError (the claim cannot be scored)."""
+    fn = fn or delta_or_end_s
+    out = {c: pooled(runs, fn, protocol__stack=stack, behavior__schedule__0__controller=c)
+           for c in BEHAVIORS if any(r.params.get(CTRL) == c for r in runs)}
+    empty = [c for c, st in out.items() if st.n == 0]
+    if required and empty:
+        raise ValueError(f"no {stack} run of {', '.join(empty)} has a Delta")
+    return out
 
 
 def judge_stage2_bound(results: dict[str, Result]) -> Finding:
     runs = results["stage2"].runs
     parts, worst, means = [], 0.0, []
     for stack in ("esb", "esi"):
-        vals = [st.mean for st in per_behavior(runs, stack).values()]
+        stats = list(per_behavior(runs, stack, required=True).values())
+        vals = [st.mean for st in stats]
         worst = max([worst] + vals)
-        means.append(pooled(runs, delta_s, protocol__stack=stack).mean)
-        parts.append(f"{stack.upper()} " + _list(vals, lambda v: f"{Num(v)}", "/") + " s")
-    ours = [("stage2-bound.ours", {"per_stack": "; ".join(parts), "esb_mean": Num(means[0]), "esi_mean": Num(means[1]),
+        means.append(pooled(runs, delta_or_end_s, protocol__stack=stack))
+        parts.append(f"{stack.upper()} (s) " + _list(stats, lambda st: f"{Mean(st)}", "/"))
+    ours = [("stage2-bound.ours", {"per_stack": "; ".join(parts), "esb_mean": Mean(means[0]), "esi_mean": Mean(means[1]),
                                    "worst": worst})]
+    means = [m.mean for m in means]
     if worst < 5 and max(means) < 1:
         return _finding(REPRODUCED, ours, ("stage2-bound.reproduced", {}))
     if worst < 5:
@@ -228,9 +249,12 @@ def judge_stage2_bound(results: dict[str, Result]) -> Finding:
 
 def judge_stage2_pure(results: dict[str, Result]) -> Finding:
     runs = results["stage2"].runs
-    pure = pooled(runs, delta_s, protocol__stack="pure_sh")
-    others = max(pooled(runs, delta_s, protocol__stack=s).mean for s in ("esb", "esi"))
-    ours = [("stage2-pure.ours", {"pure": Num(pure.mean), "others": Num(others)})]
+    for stack in ("pure_sh", "esb", "esi"):
+        per_behavior(runs, stack, required=True)
+    pure = pooled(runs, delta_or_end_s, protocol__stack="pure_sh")
+    other = max((pooled(runs, delta_or_end_s, protocol__stack=s) for s in ("esb", "esi")), key=lambda st: st.mean)
+    others = other.mean
+    ours = [("stage2-pure.ours", {"pure": Mean(pure), "others": Mean(other)})]
     if pure.mean > 10:
         return _finding(REPRODUCED, ours, ("stage2-pure.reproduced", {}))
     if pure.mean > 2 * others:
@@ -243,10 +267,15 @@ def judge_stage2_pure(results: dict[str, Result]) -> Finding:
 
 def judge_stage2_messages(results: dict[str, Result]) -> Finding:
     runs = results["stage2"].runs
-    msgs = {s: pooled(runs, messages_until_convergence, protocol__stack=s).mean for s in ("pure_sh", "esb", "esi")}
-    delta = {s: pooled(runs, delta_s, protocol__stack=s).mean for s in ("esb", "esi")}
-    ours = [("stage2-messages.ours", {**{f"msgs_{s}": v for s, v in msgs.items()},
-                                      **{f"delta_{s}": Num(v) for s, v in delta.items()}})]
+    msg_stats = {s: pooled(runs, messages_until_convergence, protocol__stack=s) for s in ("pure_sh", "esb", "esi")}
+    delta_stats = {s: pooled(runs, delta_or_end_s, protocol__stack=s) for s in ("esb", "esi")}
+    for stack, st in {**msg_stats, **delta_stats}.items():
+        if st.n == 0:
+            raise ValueError(f"no {stack} run has a value")
+    msgs = {s: st.mean for s, st in msg_stats.items()}
+    delta = {s: st.mean for s, st in delta_stats.items()}
+    ours = [("stage2-messages.ours", {**{f"msgs_{s}": Mean(v) for s, v in msg_stats.items()},
+                                      **{f"delta_{s}": Mean(v) for s, v in delta_stats.items()}})]
     fewest = msgs["esi"] < min(msgs["esb"], msgs["pure_sh"])
     tightest = delta["esb"] < delta["esi"]
     if fewest and tightest:
@@ -274,8 +303,8 @@ class SplitEvidence:
         if not self.split.n:
             return ("stage2-split.no-split", {})
         return ("stage2-split.split", {"runs": self.split.n, "behaviors": ", ".join(self.behaviors),
-                                       "groups": self.groups, "split": Num(self.split.mean),
-                                       "whole": Num(self.whole.mean)})
+                                       "groups": self.groups, "split": Mean(self.split),
+                                       "whole": Mean(self.whole)})
 
 
 def split_evidence(results: dict[str, Result]) -> SplitEvidence | None:
@@ -293,14 +322,14 @@ def split_evidence(results: dict[str, Result]) -> SplitEvidence | None:
 
 def judge_stage2_split(results: dict[str, Result]) -> Finding:
     runs = results["stage2"].runs
-    per = per_behavior(runs, "esi")
+    per = per_behavior(runs, "esi", required=True)
     worst = max(per, key=lambda c: per[c].mean if math.isfinite(per[c].mean) else -1)
     groups = per_behavior(runs, "esi", groups_mean)
     ours: list[Part] = [("stage2-split.ours", {"per_behavior": _list(per.items(),
-                                                                      lambda kv: f"{BEHAVIORS[kv[0]]} {Num(kv[1].mean)} s")})]
+                                                                      lambda kv: f"{BEHAVIORS[kv[0]]} {Mean(kv[1])}")})]
     if any(st.n for st in groups.values()):
         ours.append(("stage2-split.ours-groups", {"groups": _list(groups.items(),
-                                                                  lambda kv: f"{BEHAVIORS[kv[0]]} {Num(kv[1].mean)}")}))
+                                                                  lambda kv: f"{BEHAVIORS[kv[0]]} {Mean(kv[1])}")}))
     ev = split_evidence(results)
     evidence = [ev.part()] if ev is not None else []
     if per[worst].mean < 1:
@@ -326,16 +355,18 @@ def judge_size_radius(results: dict[str, Result]) -> Finding:
     runs = results["size-radius"].runs
     radii = sorted({r.params["network.radius_m"] for r in runs})
     sizes = sorted({r.params["robots.count"] for r in runs})
-    by_r = {x: pooled(runs, delta_or_end_s, network__radius_m=x).mean for x in radii}
-    by_n = {x: pooled(runs, delta_or_end_s, robots__count=x).mean for x in sizes}
+    r_stats = {x: pooled(runs, delta_or_end_s, network__radius_m=x) for x in radii}
+    n_stats = {x: pooled(runs, delta_or_end_s, robots__count=x) for x in sizes}
+    by_r = {x: st.mean for x, st in r_stats.items()}
+    by_n = {x: st.mean for x, st in n_stats.items()}
     done = {x: pooled(runs, concluded_fraction, robots__count=x).mean for x in sizes}
     stacks = sorted({stack_of(r) for r in runs})
     wide = [r for r in runs if r.params["network.radius_m"] == radii[-1]]
-    at_widest = _list(stacks, lambda st: f"{st} " + "/".join(
-        f"{Num(pooled([r for r in wide if stack_of(r) == st], delta_or_end_s, robots__count=n).mean)}" for n in sizes) + " s")
+    at_widest = _list(stacks, lambda st: f"{st} (s) " + "/".join(
+        f"{Mean(pooled([r for r in wide if stack_of(r) == st], delta_or_end_s, robots__count=n))}" for n in sizes))
     ours = [("size-radius.ours", {
-        "by_radius": _list(by_r.items(), lambda kv: f"{kv[0]} m {Num(kv[1])} s"),
-        "by_size": _list(by_n.items(), lambda kv: f"{kv[0]} {Num(kv[1])} s ({100 * done[kv[0]]:.0f}% concluded)"),
+        "by_radius": _list(r_stats.items(), lambda kv: f"{kv[0]} m {Mean(kv[1])}"),
+        "by_size": _list(n_stats.items(), lambda kv: f"{kv[0]} robots {Mean(kv[1])} ({100 * done[kv[0]]:.0f}% concluded)"),
         "widest": radii[-1], "sizes": "/".join(str(n) for n in sizes), "at_widest": at_widest})]
     radius_helps = by_r[radii[-1]] < by_r[radii[0]]
     size_helps = by_n[sizes[-1]] < by_n[sizes[0]]
@@ -359,10 +390,11 @@ def judge_size_radius(results: dict[str, Result]) -> Finding:
 def judge_switching(results: dict[str, Result]) -> Finding:
     runs = results["switching"].runs
     m = MEASURES["switching"]
-    vals = {s: [pooled(runs, m[f"delta_switch_{k}"].fn, protocol__stack=s).mean for k in (1, 2)]
-            for s in ("pure_sh", "esb", "esi")}
+    stats = {s: [pooled(runs, m[f"delta_switch_{k}"].fn, protocol__stack=s) for k in (1, 2)]
+             for s in ("pure_sh", "esb", "esi")}
+    vals = {s: [st.mean for st in v] for s, v in stats.items()}
     made = {s: [pooled(runs, m[f"switched_{k}"].fn, protocol__stack=s).mean for k in (1, 2)] for s in vals}
-    text = "; ".join(f"{s} {Num(a)} s and {Num(b)} s" for s, (a, b) in vals.items())
+    text = "; ".join(f"{s} (s) {Mean(a)} and {Mean(b)}" for s, (a, b) in stats.items())
     short = [f"{s} {100 * a:.0f}%/{100 * b:.0f}%" for s, (a, b) in made.items() if min(a, b) < 1]
     ours_text = text + (" " + fill([("switching.ours-short", {"short": ", ".join(short)})]) if short else "")
     pure, esb, esi = vals["pure_sh"], vals["esb"], vals["esi"]
@@ -391,7 +423,7 @@ def judge_anomaly(name: str, diagnostic: str | None = None) -> Callable[[dict[st
         runs = results[name].runs
         bad = mean_se(anomaly_final(r, True) for r in runs)
         good = mean_se(anomaly_final(r, False) for r in runs)
-        ours = [("anomaly.ours", {"bad": Num(bad.mean), "good": Num(good.mean)})]
+        ours = [("anomaly.ours", {"bad": Mean(bad), "good": Mean(good)})]
         if not math.isfinite(bad.mean):
             return _finding(NOT, ours, ("anomaly.no-beliefs", {}))
         if bad.mean > 0.5 and bad.mean > good.mean + 0.2:
@@ -411,7 +443,7 @@ def judge_anomaly(name: str, diagnostic: str | None = None) -> Callable[[dict[st
 
 CLAIMS: list[Claim] = [
     Claim("sbc", "SBC > 95% accuracy on held-out test data; TCN best of the six architectures", "> 95%, TCN best", (),
-          judge_sbc),
+          judge_sbc, rules=()),
     Claim("stage1", "Stage 1: Sample-and-Hold has the lowest belief-formation delay against t_GT; Averaging next",
           "S&H < Averaging < others", ("stage1",), judge_stage1, ("stage1-tuned", "stage1-ewma-first")),
     Claim("stage2-bound", "Stage 2: ESB and ESI < 5 s sync delay on every behavior; < 1 s average in simulation",
@@ -427,23 +459,91 @@ CLAIMS: list[Claim] = [
           "PureSH 18.0, 26.0 s; ESB 0.093, 0.093 s; ESI 1.99, 0.0 s", ("switching",), judge_switching),
     Claim("anomaly-halted", "Anomaly scenario 1: a halted robot among dispersing ones sees its anomaly likelihood rise",
           "rises over time", ("anomaly-halted",), judge_anomaly("anomaly-halted", "anomaly-halted-oracle"),
-          ("anomaly-halted-oracle",)),
+          ("anomaly-halted-oracle",), rules=RULE_SETS[:1]),
     Claim("anomaly-controller", "Anomaly scenario 2: two robots on a different controller see their anomaly likelihood rise",
-          "rises over time", ("anomaly-controller",), judge_anomaly("anomaly-controller")),
+          "rises over time", ("anomaly-controller",), judge_anomaly("anomaly-controller"), rules=RULE_SETS[:1]),
 ]
 
 
-def judge_all(results: dict[str, Result]) -> list[tuple[Claim, Verdict]]:
-    """Every claim with its verdict; a claim whose experiments were not run (or have no runs) is 'not run'."""
+def with_rules(results: dict[str, Result], rules: str) -> dict[str, Result]:
+    """``results`` with each experiment's runs narrowed to those of rule set ``rules``."""
+    return {name: replace(res, runs=[r for r in res.runs if rules_of(r) == rules]) for name, res in results.items()}
+
+
+def _judge(claim: Claim, results: dict[str, Result]) -> Verdict:
+    missing = [n for n in claim.needs if n not in results or not results[n].runs]
+    if missing:
+        return Finding(NOT_RUN, (), (("not-run", {"missing": ", ".join(missing)}),), "-").render()
+    try:
+        return claim.judge(results).render()
+    except (KeyError, IndexError, ValueError, ZeroDivisionError) as exc:
+        error = f"{type(exc).__name__}: {exc}"
+        return Finding(NOT, (), (("cannot-score", {"error": error}),), "-").render()
+
+
+def judge_all(results: dict[str, Result]) -> list[tuple[Claim, str, Verdict]]:
+    """Every claim, under each of its rule sets, with its verdict (rule set "-" for a claim judged once);
+    a claim whose experiments were not run under a rule set (or have no runs) is 'not run' there."""
     out = []
+    by_rules = {rules: with_rules(results, rules) for rules in RULE_SETS}
     for claim in CLAIMS:
-        missing = [n for n in claim.needs if n not in results or not results[n].runs]
-        if missing:
-            out.append((claim, Finding(NOT_RUN, (), (("not-run", {"missing": ", ".join(missing)}),), "-").render()))
+        if not claim.rules:
+            out.append((claim, "-", _judge(claim, results)))
             continue
-        try:
-            out.append((claim, claim.judge(results).render()))
-        except (KeyError, IndexError, ValueError, ZeroDivisionError) as exc:
-            error = f"{type(exc).__name__}: {exc}"
-            out.append((claim, Finding(NOT, (), (("cannot-score", {"error": error}),), "-").render()))
+        for rules in claim.rules:
+            out.append((claim, rules, _judge(claim, by_rules[rules])))
     return out
+
+
+VERDICT_POINTS = {REPRODUCED: 2, PARTLY: 1, NOT: 0}
+PAPER_SWITCHING = {"pure_sh": (18.0, 26.0), "esb": (0.093, 0.093), "esi": (1.99, 0.0)}  #: s, REFERENCE.md
+
+
+def switching_distance(results: dict[str, Result]) -> Stat:
+    """Mean over the paper's non-zero switch delays of |log10(ours / paper)| (0: the paper's numbers;
+    1: a factor of ten off); our delays are the pooled means of ``results["switching"]``."""
+    sw = results.get("switching")
+    if sw is None or not sw.runs:
+        return mean_se([])
+    m = MEASURES["switching"]
+    logs = []
+    for stack, paper in PAPER_SWITCHING.items():
+        for k, want in zip((1, 2), paper):
+            got = pooled(sw.runs, m[f"delta_switch_{k}"].fn, protocol__stack=stack).mean
+            if want > 0 and math.isfinite(got) and got > 0:
+                logs.append(abs(math.log10(got / want)))
+    return mean_se(logs)
+
+
+def compare_rules(results: dict[str, Result], verdicts: list[tuple[Claim, str, Verdict]]) -> str:
+    """Which rule set explains the paper's numbers better, with the evidence: verdicts of the claims judged
+    under both (their points: 2 reproduced, 1 partly), and how far the switching delays are from the paper's."""
+    both = [c.key for c in CLAIMS if len(c.rules) > 1]
+    judged = {rules: {c.key: v.verdict for c, r, v in verdicts if r == rules and c.key in both} for rules in RULE_SETS}
+    ran = [rules for rules in RULE_SETS if any(v != NOT_RUN for v in judged[rules].values())]
+    if len(ran) < 2:
+        return fill([("rules.one", {"which": fill([(f"rules.{ran[0]}" if ran else "rules.ours", {})])})])
+    keys = [k for k in both if all(judged[r][k] != NOT_RUN for r in ran)]
+    score = {r: sum(VERDICT_POINTS.get(judged[r][k], 0) for k in keys) for r in ran}
+    counts = {r: "/".join(str(sum(judged[r][k] == v for k in keys)) for v in (REPRODUCED, PARTLY, NOT)) for r in ran}
+    dist = {r: switching_distance(with_rules(results, r)) for r in ran}
+    name = {r: fill([(f"rules.{r}", {})]) for r in ran}
+    text = fill([("rules.compare", {
+        "claims": ", ".join(keys) or "none",
+        "counts": "; ".join(f"{name[r]} {counts[r]}" for r in ran),
+        "scores": "; ".join(f"{name[r]} {score[r]}" for r in ran),
+        "switching": "; ".join(f"{name[r]} {Mean(dist[r]):.2f}" for r in ran)})])
+    ours, authors = ran[0], ran[1]
+    d_ours, d_auth = dist[ours].mean, dist[authors].mean
+    if score[ours] == score[authors] and not (math.isfinite(d_ours) and math.isfinite(d_auth) and d_ours != d_auth):
+        return text + " " + fill([("rules.tie", {"score": score[ours]})])
+    if score[ours] != score[authors]:
+        better = ours if score[ours] > score[authors] else authors
+        b_score, w_score = f"score {score[better]}", f"{score[authors if better == ours else ours]}"
+    else:
+        better = ours if d_ours < d_auth else authors
+        b_score = f"equal scores; switching distance {dist[better].mean:.2f}"
+        w_score = f"{dist[authors if better == ours else ours].mean:.2f}"
+    b = name[better]
+    return text + " " + fill([("rules.better", {"better": b[0].upper() + b[1:], "better_score": b_score,
+                                                "worse_score": w_score})])

@@ -2,7 +2,9 @@
 
 A :class:`Run` is one finished run of an experiment: its results-store record (with the typed
 :class:`~syncsbc.measure.summary.Summary`), its resolved scenario and, when the experiment keeps them,
-its run directory. :data:`MEASURES` lists, per figure kind, the :class:`Measure` columns of the report's
+its run directory. Delta has one definition here: a run in which some robot never concluded is
+*censored* and scored with those robots at the end of the run (:func:`delta_or_end_s`, also when no
+robot concluded); :func:`censored` flags it, and every table counts the censored runs. :data:`MEASURES` lists, per figure kind, the :class:`Measure` columns of the report's
 table: an identifier, the column's label, the per-run function and the digits it is shown with.
 """
 
@@ -19,7 +21,8 @@ import numpy as np
 
 from ..measure.summary import Summary
 
-STACK, CTRL = "protocol.stack", "behavior.schedule.0.controller"
+STACK, CTRL, RULES = "protocol.stack", "behavior.schedule.0.controller", "protocol.rules"
+RULE_SETS = ("ours", "authors")  #: the rule sets a built-in stack comes in (protocol.rules), ours first
 
 
 def _num(value: Any) -> float:
@@ -51,26 +54,60 @@ def stack_of(run: Run) -> str:
     return str((run.scenario.get("protocol") or {}).get("stack", ""))
 
 
+def rules_of(run: Run) -> str:
+    """The run's rule set (``protocol.rules``): its varied parameter, else its scenario's, else ours."""
+    if RULES in run.params:
+        return str(run.params[RULES])
+    return str((run.scenario.get("protocol") or {}).get("rules") or RULE_SETS[0])
+
+
 def t_gt_s(run: Run) -> float:
     """When the run's metrics entered their bands (s); NaN without."""
     return _num(run.summary.t_gt_s)
 
 
 def delta_s(run: Run) -> float:
-    """Sync delay Delta of the run (s); NaN when no robot concluded."""
+    """Sync delay Delta of the run as summary.json has it (s); NaN when no robot concluded. Tables, figures
+    and claims score :func:`delta_or_end_s` instead, so that no run drops out of a mean."""
     sync = run.summary.sync
     return _num(sync.delta_s if sync is not None else None)
 
 
 def delta_or_end_s(run: Run) -> float:
-    """Delta (s), or the time from t_GT (from 0 without one) to the end of the run when no robot
-    concluded: the worst a run can score, so that a swarm that never synchronized does not drop out of
-    a mean."""
+    """Delta (s) with every robot that never concluded at the end of the run (as summary.json's
+    ``delta_s``), and the time from t_GT to the end of the run when no robot concluded: the worst a run
+    can score, so that a swarm that never synchronized does not drop out of a mean. NaN without t_GT
+    (nothing to synchronize on)."""
     d = delta_s(run)
     if math.isfinite(d):
         return d
     t_gt = run.summary.t_gt_s
-    return float(run.scenario["duration_s"]) - (float(t_gt) if t_gt is not None else 0.0)
+    if t_gt is None:
+        return float("nan")
+    return float(run.scenario["duration_s"]) - float(t_gt)
+
+
+def censored(run: Run) -> float:
+    """1.0 when some robot never concluded (its Delta is then a lower bound, scored at the end of the
+    run), 0.0 when every robot did; NaN without a sync block."""
+    sync = run.summary.sync
+    if sync is None or not sync.n_robots:
+        return float("nan")
+    return float(sync.concluded < sync.n_robots)
+
+
+def authors_delta_s(run: Run) -> float:
+    """Delta by the authors' rule (s): latest conclusion times, over the robots that hold the true class
+    at the end only (summary ``sync.authors``); NaN when none does, so such a run drops out, as theirs."""
+    authors = run.summary.sync.authors if run.summary.sync is not None else None
+    return _num(authors.delta_s if authors is not None else None)
+
+
+def authors_messages(run: Run) -> float:
+    """Messages by the authors' rule: every robot's messages until that robot concluded, summed."""
+    authors = run.summary.sync.authors if run.summary.sync is not None else None
+    counts = authors.messages_until_concluded if authors is not None else None
+    return float(sum(counts.values())) if counts is not None else float("nan")
 
 
 def messages_until_convergence(run: Run) -> float:
@@ -243,6 +280,7 @@ class Measure:
     label: str
     fn: Callable[[Run], float]
     digits: int = 2
+    count: bool = False  #: a 0/1 flag per run, shown as how many runs of the group have it ("k/n")
 
 
 def _measures(*items: Measure) -> dict[str, Measure]:
@@ -255,15 +293,21 @@ MSGS_SENT = Measure("msgs_sent", "msgs sent", messages_sent, 0)
 MEASURES: dict[str, dict[str, Measure]] = {
     "stage1": _measures(Measure("formation_error", "|t_b - t_GT| (s)", formation_error_s),
                         Measure("early_fraction", "early fraction", early_fraction, 3)),
-    "stage2": _measures(Measure("t_gt", "t_GT (s)", t_gt_s), Measure("delta", "Delta (s)", delta_s),
+    "stage2": _measures(Measure("t_gt", "t_GT (s)", t_gt_s),
+                        Measure("delta", "Delta (s; censored: to the end)", delta_or_end_s),
+                        Measure("censored", "censored", censored, count=True),
                         Measure("concluded", "concluded", concluded_fraction, 3),
                         Measure("msgs_until_conv", "msgs until conv.", messages_until_convergence, 0), MSGS_SENT,
-                        Measure("radio_groups", "radio groups", groups_mean)),
+                        Measure("radio_groups", "radio groups", groups_mean),
+                        Measure("authors_delta", "Delta, authors' measure (s)", authors_delta_s),
+                        Measure("authors_msgs", "msgs, authors' measure", authors_messages, 0)),
     "switching": _measures(
         Measure("delta_switch_1", "Delta switch 1 (s)", lambda r: switch_deltas(r.summary, _steps(r))[0]),
         Measure("delta_switch_2", "Delta switch 2 (s)", lambda r: switch_deltas(r.summary, _steps(r))[1]),
         Measure("switched_1", "switched 1", lambda r: switched_fraction(r.summary, 1), 3),
-        Measure("switched_2", "switched 2", lambda r: switched_fraction(r.summary, 2), 3), MSGS_SENT),
+        Measure("switched_2", "switched 2", lambda r: switched_fraction(r.summary, 2), 3),
+        Measure("censored", "censored", lambda r: float(any(switched_fraction(r.summary, k) < 1
+                                                            for k in range(1, _steps(r)))), count=True), MSGS_SENT),
     "anomaly": _measures(Measure("anomalous_final", "anomalous robots, last quarter", lambda r: anomaly_final(r, True), 3),
                          Measure("normal_final", "highest normal robot, last quarter",
                                  lambda r: anomaly_final(r, False), 3)),

@@ -29,6 +29,7 @@ class Quick:
     seeds: int | list[int] = 1
     set: dict[str, Any] = field(default_factory=dict)
     grid: dict[str, list[Any]] = field(default_factory=dict)
+    zip: dict[str, list[Any]] | None = None  #: replaces the file's zip groups when given
 
 
 @dataclass(frozen=True)
@@ -51,22 +52,25 @@ class Experiment:
 
 
 ORACLE = {"classifier.model": "oracle"}
+A1 = {"behavior.schedule.0.controller": ["A1"]}  #: quick Stage-1 runs: aggregation only (both rule sets)
 
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
     Experiment("stage1", "stage1.yaml", "Stage 1: belief-formation delay against t_GT", "stage1",
-               Quick(1, ORACLE)),
+               Quick(1, ORACLE, A1)),
     Experiment("stage1-tuned", "stage1-tuned.yaml", "Stage 1 with parameters tuned by syncsbc tune", "stage1",
-               Quick(1, ORACLE)),
+               Quick(1, ORACLE, A1)),
     Experiment("stage1-ewma-first", "stage1-ewma-first.yaml",
-               "Stage 1 with P started at the first prediction (diagnostic)", "stage1", Quick(1, ORACLE),
+               "Stage 1 with P started at the first prediction (diagnostic)", "stage1", Quick(1, ORACLE, A1),
                about="Why the Stage-1 ranking differs from the paper's: the same runs as Stage 1 with one change, "
                      "the EWMA starts at the first prediction instead of at zero."),
-    Experiment("stage2", "stage2.yaml", "Stage 2: sync delay and messages", "stage2", Quick(1, ORACLE)),
+    Experiment("stage2", "stage2.yaml", "Stage 2: sync delay and messages", "stage2",
+               Quick(1, dict(ORACLE, duration_s=90), {"behavior.schedule.0.controller": ["A1", "D1"]})),
     Experiment("size-radius", "size-radius.yaml", "Swarm size x radio radius (ESB, ESI; 9 runs per point)",
                "size_radius",
                Quick(1, dict(ORACLE, duration_s=100), {"network.radius_m": [0.3, 1.2], "protocol.stack": ["esi"],
-                                                      "behavior.schedule.0.controller": ["A1"]}),
-               group=("robots.count", "network.radius_m", "protocol.stack")),
+                                                      "behavior.schedule.0.controller": ["A1"]},
+                     {"robots.count": [5, 16], "metrics.bands": ["builtin:robots-5", "builtin:robots-16"]}),
+               group=("robots.count", "network.radius_m", "protocol.stack", "protocol.rules")),
     Experiment("switching", "switching.yaml", "Behavior switching C1 -> A1 -> D1", "switching",
                Quick(1, dict(ORACLE, duration_s=200))),
     Experiment("anomaly-halted", "anomaly-halted.yaml", "Anomaly scenario 1: one halted robot (3) in dispersal",
@@ -91,9 +95,9 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
     Experiment("beyond-partition", "beyond-partition.yaml", "Beyond: partition, cut, crash, blackout", "stage2",
                Quick(1), paper=False),
     Experiment("beyond-100", "beyond-100.yaml", "Beyond: 100 robots (dispersal)", "stage2",
-               Quick(1, {"duration_s": 150}, {"protocol.stack": ["esb"]}), paper=False),
+               Quick(1, {"duration_s": 75}, {"protocol.stack": ["esb"]}), paper=False),
     Experiment("beyond-1000", "beyond-1000.yaml", "Beyond: 1000 robots (dispersal)", "stage2",
-               Quick(1, {"duration_s": 10}, {"protocol.stack": ["esb"]}), paper=False),
+               Quick(1, {"duration_s": 5}, {"protocol.stack": ["esb"]}), paper=False),
 ]}
 
 
@@ -106,7 +110,10 @@ def build_sweep(exp: Experiment, quick: bool = False) -> Sweep:
         grid.update(exp.quick.grid)
         fixed = dict(run_set.set)
         fixed.update(exp.quick.set)
-        run_set = run_set.model_copy(update={"grid": grid or None, "set": fixed, "seeds": exp.quick.seeds})
+        update = {"grid": grid or None, "set": fixed, "seeds": exp.quick.seeds}
+        if exp.quick.zip is not None:
+            update["zip"] = exp.quick.zip
+        run_set = run_set.model_copy(update=update)
     specs = expand(run_set, path.parent, source=str(path))
     return Sweep(name=exp.name, source=str(path), base=str(path.parent / run_set.scenario), specs=specs,
                  metrics=list(run_set.metrics), param_keys=run_set.varied_keys())

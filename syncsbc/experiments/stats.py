@@ -54,7 +54,7 @@ def label(value: Any) -> str:
     if isinstance(value, tuple):
         d = dict(value)
         if "stack" in d:
-            return str(d["stack"])
+            return str(d["stack"]) + (f" ({d['rules']})" if d.get("rules", "ours") != "ours" else "")
         if "mean_s" in d or "delay_s" in d:
             return f"{1000 * d.get('mean_s', d.get('delay_s', 0.0)):g} ms"
         return ", ".join(f"{k}={v}" for k, v in value)

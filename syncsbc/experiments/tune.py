@@ -108,23 +108,25 @@ class Param:
         return trial.suggest_float(self.name, float(self.low), float(self.high), log=self.log)
 
 
-def tunable(strategy: str) -> dict[str, type]:
-    """``component.parameter`` -> its type (int, float, str), for every parameter stack ``strategy`` reads."""
+def tunable(strategy: str, rules: str = "ours") -> dict[str, type]:
+    """``component.parameter`` -> its type (int, float, str), for every parameter stack ``strategy`` reads
+    under rule set ``rules`` (``protocol.rules``)."""
     import dataclasses
     import typing
 
-    from syncsbc.protocols.registry import STACKS
+    from syncsbc.protocols.registry import stacks_for
 
     out = {}
-    for component, kind in STACKS[strategy].COMPONENTS.items():
+    for component, kind in stacks_for(rules)[strategy].COMPONENTS.items():
         hints = typing.get_type_hints(kind)
         out.update({f"{component}.{f.name}": hints[f.name] for f in dataclasses.fields(kind)})
     return out
 
 
-def parse_space(strategy: str, entries: dict[str, Any], source: str) -> list[Param]:
-    """Params from ``{component.parameter: [low, high] | {low, high, log}}``; int or float as the parameter is."""
-    known = tunable(strategy)
+def parse_space(strategy: str, entries: dict[str, Any], source: str, rules: str = "ours") -> list[Param]:
+    """Params from ``{component.parameter: [low, high] | {low, high, log}}``; int or float as the parameter is
+    (of the stack's ``rules`` variant)."""
+    known = tunable(strategy, rules)
     params = []
     for name, spec in entries.items():
         where = f"space.{strategy}.{name}"
@@ -183,6 +185,16 @@ def with_params(spec: RunSpec, values: dict[str, Any]) -> RunSpec:
     return dataclasses.replace(spec, id=spec_id(scenario, overrides), overrides=overrides, scenario=scenario)
 
 
+def _rules(tf: "TuneFile", extra_overrides: list[str]) -> str:
+    """The rule set the tune's runs use: ``protocol.rules`` of ``set`` or an extra override, else ours."""
+    rules = str(tf.set.get("protocol.rules", "ours"))
+    for o in extra_overrides:
+        key, _, value = o.partition("=")
+        if key.strip() == "protocol.rules":
+            rules = value.strip()
+    return rules
+
+
 def load_tune(path: str | Path, extra_overrides: list[str] = (), strategies: list[str] | None = None) -> Tune:
     """Read and validate a tune file: every run's scenario loads, and each space's bounds validate."""
     from ..scenario import scenario_from_dict
@@ -204,7 +216,7 @@ def load_tune(path: str | Path, extra_overrides: list[str] = (), strategies: lis
         if strategy not in tf.space and strategy not in DEFAULT_SPACES:
             raise UserError(f"no default search space for {strategy!r}; give space.{strategy}", source=source)
         entries = tf.space.get(strategy, DEFAULT_SPACES.get(strategy))
-        spaces[strategy] = parse_space(strategy, dict(entries), source)
+        spaces[strategy] = parse_space(strategy, dict(entries), source, _rules(tf, extra_overrides))
         specs[strategy] = expand(tf, path.parent, [*extra_overrides, f"protocol.stack={strategy}"], source=source)
         for p in spaces[strategy]:
             if any(p.name == k or p.name.startswith(k + ".") for k in taken):
