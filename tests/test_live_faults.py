@@ -138,10 +138,10 @@ def test_the_kits_invariants_hold_on_the_live_run_and_catch_a_tampered_one(run, 
     factory = lambda r: make_stack(sc.protocol, r, 3)  # noqa: E731
     for r in range(8):
         lines = (run / "out" / "live" / f"robot-{r}.jsonl").read_text().splitlines()
-        if r == 4:  # the log says robot 4 once held a belief its protocol never formed
+        if r == 4:  # the log says robot 4 once formed a belief its protocol never formed
             k = next(i for i, line in enumerate(lines) if line.startswith('["ev"') and '"predict"' in line)
             rec = json.loads(lines[k])
-            rec[4] = [1 - rec[4][0], *rec[4][1:]]
+            rec[4] = [["b", [0, 1, 0]], *rec[4]]
             lines[k] = json.dumps(rec)
         (tmp_path / f"robot-{r}.jsonl").write_text("\n".join(lines) + "\n")
     report = check_logs(tmp_path, 8, factory, 3)

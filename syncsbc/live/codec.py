@@ -21,6 +21,8 @@ import dataclasses
 import struct
 from typing import Any
 
+import numpy as np
+
 from ..protocols.base import Message
 
 MAGIC = b"SB"
@@ -78,67 +80,112 @@ def _lookup(name: str) -> type:
     return cls
 
 
-def _put(out: bytearray, value: Any) -> None:
-    if value is None:
-        out.append(_NONE)
-    elif value is True or value is False or type(value).__name__ == "bool_":
-        out.append(_TRUE if value else _FALSE)
-    elif isinstance(value, int) or (hasattr(value, "dtype") and value.dtype.kind in "iu"):
-        out.append(_INT)
-        out += _I64.pack(int(value))
-    elif isinstance(value, float) or (hasattr(value, "dtype") and value.dtype.kind == "f"):
-        out.append(_FLOAT)
-        out += _F64.pack(float(value))
-    elif isinstance(value, str):
-        data = value.encode("utf-8")
-        out.append(_STR)
-        out += _U32.pack(len(data)) + data
-    elif isinstance(value, (tuple, list, frozenset)):
-        items = sorted(value, key=repr) if isinstance(value, frozenset) else value
-        out.append(_FROZENSET if isinstance(value, frozenset) else _LIST if isinstance(value, list) else _TUPLE)
-        out += _U32.pack(len(items))
-        for item in items:
+def _put_int(out: bytearray, value: Any) -> None:
+    out.append(_INT)
+    out += _I64.pack(int(value))
+
+
+def _put_float(out: bytearray, value: Any) -> None:
+    out.append(_FLOAT)
+    out += _F64.pack(float(value))
+
+
+def _put_str(out: bytearray, value: str) -> None:
+    data = value.encode("utf-8")
+    out.append(_STR)
+    out += _U32.pack(len(data)) + data
+
+
+def _put_seq(out: bytearray, value: Any) -> None:
+    t = type(value)
+    items = sorted(value, key=repr) if t is frozenset else value
+    out.append(_FROZENSET if t is frozenset else _LIST if t is list else _TUPLE)
+    out += _U32.pack(len(items))
+    for item in items:
+        put = _PUT.get(type(item))
+        if put is None:
             _put(out, item)
+        else:
+            put(out, item)
+
+
+def _put_bool(out: bytearray, value: Any) -> None:
+    out.append(_TRUE if value else _FALSE)
+
+
+def _put_none(out: bytearray, value: Any) -> None:
+    out.append(_NONE)
+
+
+#: Writers by exact type (the hot path); anything else goes through _put's checks.
+_PUT = {int: _put_int, float: _put_float, str: _put_str, tuple: _put_seq, list: _put_seq, frozenset: _put_seq,
+        bool: _put_bool, type(None): _put_none}
+
+
+def _put(out: bytearray, value: Any) -> None:
+    put = _PUT.get(type(value))
+    if put is not None:
+        put(out, value)
+    elif isinstance(value, (bool, np.bool_)):
+        _put_bool(out, value)
+    elif isinstance(value, (int, np.integer)):
+        _put_int(out, value)
+    elif isinstance(value, (float, np.floating)):
+        _put_float(out, value)
+    elif isinstance(value, str):
+        _put_str(out, value)
+    elif isinstance(value, (tuple, list, frozenset)):
+        _put_seq(out, value)
     else:
         raise TypeError(f"cannot encode a field of type {type(value).__name__}")
+
+
+_unpack_i64, _unpack_f64, _unpack_u32 = _I64.unpack_from, _F64.unpack_from, _U32.unpack_from
 
 
 def _get(data: bytes, pos: int) -> tuple[Any, int]:
     tag = data[pos]
     pos += 1
-    if tag == _NONE:
-        return None, pos
-    if tag in (_FALSE, _TRUE):
-        return tag == _TRUE, pos
     if tag == _INT:
-        return _I64.unpack_from(data, pos)[0], pos + 8
+        return _unpack_i64(data, pos)[0], pos + 8
     if tag == _FLOAT:
-        return _F64.unpack_from(data, pos)[0], pos + 8
-    if tag == _STR:
-        (n,) = _U32.unpack_from(data, pos)
-        pos += 4
-        return data[pos : pos + n].decode("utf-8"), pos + n
+        return _unpack_f64(data, pos)[0], pos + 8
     if tag in (_TUPLE, _FROZENSET, _LIST):
-        (n,) = _U32.unpack_from(data, pos)
+        (n,) = _unpack_u32(data, pos)
         pos += 4
         items = []
         for _ in range(n):
             item, pos = _get(data, pos)
             items.append(item)
         return (tuple(items) if tag == _TUPLE else frozenset(items) if tag == _FROZENSET else items), pos
+    if tag == _NONE:
+        return None, pos
+    if tag in (_FALSE, _TRUE):
+        return tag == _TRUE, pos
+    if tag == _STR:
+        (n,) = _unpack_u32(data, pos)
+        pos += 4
+        return data[pos : pos + n].decode("utf-8"), pos + n
     raise DecodeError(f"unknown field tag {tag}")
+
+
+#: Each message class's field names (dataclasses.fields is slow to ask per message).
+_FIELDS: dict[type, tuple[str, ...]] = {}
 
 
 def encode(envelope: Envelope, message: Message) -> bytes:
     """The datagram carrying ``message`` in ``envelope``."""
     out = bytearray(_ENVELOPE.pack(MAGIC, VERSION, DUPLICATE if envelope.duplicate else 0, envelope.sender,
                                    envelope.incarnation, envelope.seq, envelope.t_send_s))
-    _put(out, class_name(type(message)))
-    fields = dataclasses.fields(message)
-    out += _U32.pack(len(fields))
-    for f in fields:
-        _put(out, f.name)
-        _put(out, getattr(message, f.name))
+    cls = type(message)
+    names = _FIELDS.get(cls)
+    if names is None:
+        names = _FIELDS[cls] = tuple(f.name for f in dataclasses.fields(message))
+    _put_str(out, class_name(cls))
+    out += _U32.pack(len(names))
+    for name in names:
+        _put_str(out, name)
+        _put(out, getattr(message, name))
     return bytes(out)
 
 

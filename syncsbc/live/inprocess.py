@@ -28,7 +28,7 @@ def run_in_process(plans: list[RobotPlan], socks: list, crash_events: list[Crash
     try:
         t0 = time.monotonic() + 0.2
         shared = Shared.of(plans[0])
-        robots = [LiveRobot(replace(p, t0=t0), shared, loop, s) for p, s in zip(plans, socks)]
+        robots = [LiveRobot(replace(p, t0=t0, durable=False), shared, loop, s) for p, s in zip(plans, socks)]
         sched = robots[0].sched if robots else None
 
         def stop_all(_fut=None) -> None:

@@ -1,13 +1,13 @@
 """The conformance kit's per-event checks, run on what each live robot handled.
 
-Every live robot logs each event its protocol handled (local time, the event, its beliefs and P
-after it; :mod:`.log`). :func:`check_logs` replays each robot's events, in order, into a fresh
+Every live robot logs each event its protocol handled (local time, the event, the belief changes and
+broadcasts it caused; :mod:`.log`). :func:`check_logs` replays each robot's events, in order, into a fresh
 instance hosted by the same ``ProtocolHost``, through the checks the kit's driver applies
 (``syncsbc.testing``): actions well formed (the host's one rule) and message sizes declared
 (``check_message``), the view well formed and equal to the reported beliefs (``check_view``), the
 protocol class's own ``INVARIANTS``, and the shipped components' specifications (``SpecObserver``);
-and it checks that the replay reproduces the live run (``deterministic``: the beliefs and P the
-robot logged). Restarts are replayed as they happened: with the state restored from the robot's
+and it checks that the replay reproduces the live run (``deterministic``: the same belief changes
+and broadcasts as the robot logged). Restarts are replayed as they happened: with the state restored from the robot's
 checkpoint (the state after the number of events the boot record names), a fresh instance, or (one
 process for all) the host's own restart.
 """
@@ -29,6 +29,7 @@ from ..testing.driver import check_message, check_view
 from ..testing.specs import SpecObserver
 from .codec import decode
 from .log import log_path, read_log
+from .robot import outcome
 
 
 @dataclass
@@ -108,7 +109,7 @@ def check_robot(records: list[list], robot: int, factory: Callable[[int], object
             continue
         if kind != "ev":
             continue
-        _, local, ev_kind, payload, b_log, s_log, p_log = rec
+        _, local, ev_kind, payload, logged = rec
         clock.t = local
         event = _event(ev_kind, payload)
         proto = host.protocol
@@ -158,8 +159,7 @@ def check_robot(records: list[list], robot: int, factory: Callable[[int], object
         found = spec(robot, proto, local, before, after, event, actions)
         if found:
             problems.append(found)
-        if (tuple(int(bool(x)) for x in after.b) != tuple(b_log) or tuple(int(bool(x)) for x in after.s) != tuple(s_log)
-                or not np.allclose(after.P, p_log, rtol=1e-9, atol=1e-12)):
+        if outcome(actions) != logged:
             problems.append(("deterministic", f"the replay of {type(event).__name__} differs from the live run"))
         out.extend(Violation(robot, local, c, m) for c, m in problems)
         if len(out) >= max_violations:

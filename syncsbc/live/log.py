@@ -11,7 +11,7 @@ a SIGKILL loses nothing the robot had done. Records (times are run seconds unles
     ["rdrop", t, sender, incarnation, seq, reason, dup]  a copy received but dropped (blackout, out_of_range, crashed)
     ["ghost", t, sender, incarnation, seq, dup]      a candidate out of range at delivery (range_check: delivery): never a receiver
     ["view", t, P, I, b, s, anomaly]                 beliefs.csv's row
-    ["ev", local_t, kind, payload, b, s, P]          an event the protocol handled, and its view after it
+    ["ev", local_t, kind, payload, outcome]          an event the protocol handled; outcome: its belief changes and broadcasts
     ["crash", t] / ["restart", t, keep_state]        (asyncio mode) the robot went down / came back
     ["fail", t, text]                                the robot stopped on an error
     ["end", t]                                       the robot stopped at the end of the run
@@ -25,15 +25,19 @@ from typing import Any, Iterator
 
 
 class RobotLog:
-    """Appends records to ``path``; every record reaches the OS before ``write`` returns."""
+    """Appends records to ``path``; when ``durable``, every record reaches the OS before ``write`` returns
+    (a process that may be SIGKILLed); otherwise records are buffered until ``close``."""
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, durable: bool = True):
         self.path = Path(path)
+        self.durable = durable
         self._fh = self.path.open("a", encoding="utf-8")
+        self._dumps = json.JSONEncoder(separators=(",", ":")).encode
 
     def write(self, *record: Any) -> None:
-        self._fh.write(json.dumps(record, separators=(",", ":")) + "\n")
-        self._fh.flush()
+        self._fh.write(self._dumps(record) + "\n")
+        if self.durable:
+            self._fh.flush()
 
     def close(self) -> None:
         self._fh.close()

@@ -32,12 +32,14 @@ from ..core.classes import CLASSES
 from ..core.rng import RandomStreams
 from ..host import ProtocolHost
 from ..net.faults import FaultTimeline
-from ..protocols.base import MessageReceived, PredictionReady, Started, TimerFired
+from ..protocols.base import (
+    Broadcast, InternalBeliefChanged, MessageReceived, PredictionReady, Started, SyncBeliefChanged, TimerFired,
+)
 from ..protocols.registry import make_stack
 from ..scenario import Scenario
 from ..scenario.load import scenario_from_dict
 from .clock import RealTimeScheduler
-from .codec import DecodeError, Envelope, decode, encode
+from .codec import DecodeError, decode
 from .log import RobotLog, read_log
 from .radio import LiveRadio
 from .recording import Recording
@@ -67,6 +69,7 @@ class RobotPlan:
     keep_state: bool = True
     checkpoint: bool = False
     fd: int | None = None  #: the inherited socket (process mode)
+    durable: bool = True  #: flush every log record (a process that may be SIGKILLed); False: one process for all
 
     def to_json(self) -> str:
         return json.dumps(asdict(self))
@@ -106,7 +109,7 @@ class LiveRobot:
         self.m = len(CLASSES)
         self.sched = RealTimeScheduler(loop, plan.t0, plan.scale)
         self.sched.on_failure = self.stop
-        self.log = RobotLog(Path(plan.work_dir) / f"robot-{r}.jsonl")
+        self.log = RobotLog(Path(plan.work_dir) / f"robot-{r}.jsonl", durable=plan.durable)
         self.checkpoint_path = Path(plan.work_dir) / f"robot-{r}.state"
         addresses = [(str(h), int(p)) for h, p in plan.addresses]
         self.radio = LiveRadio(r, plan.incarnation, sc.network, shared.faults, shared.streams, shared.trace, addresses,
@@ -115,15 +118,16 @@ class LiveRobot:
         #: events handled over all incarnations, as the log counts them (the checkpoint names this count)
         self.events = sum(1 for rec in read_log(self.log.path) if rec[0] == "ev") if plan.incarnation else 0
         self.host = ProtocolHost(
-            make_stack(sc.protocol, r, self.m), scheduler=self.sched, broadcast=self.radio.broadcast,
-            clock=shared.faults.clocks[r], factory=self._new_stack, on_view=self._view, observer=self._observe,
+            self._new_stack(r), scheduler=self.sched, broadcast=self.radio.broadcast,
+            clock=shared.faults.clocks[r], factory=self._new_stack, on_view=self._view,
         )
         self.times, self.probs = shared.recording.predictions_of(r)
         self._saved_s = -CHECKPOINT_S
+        self._datagram = b""  #: the datagram being delivered (the event log keeps it as it arrived)
         self.done = loop.create_future()
 
-    def _new_stack(self, robot: int):
-        return make_stack(self._protocol_config, robot, self.m)
+    def _new_stack(self, robot: int) -> "Logged":
+        return Logged(make_stack(self._protocol_config, robot, self.m), self._logged)
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -154,7 +158,7 @@ class LiveRobot:
         host.booted, host.down = True, True
         if self.plan.keep_state and self.checkpoint_path.is_file():
             restored, protocol = pickle.loads(self.checkpoint_path.read_bytes())
-            host.protocol = protocol
+            host.protocol = Logged(protocol, self._logged)
         self.log.write("boot", self.sched.now(), self.plan.incarnation, bool(self.plan.keep_state), restored)
         host.restart(keep_state=restored is not None)
 
@@ -214,6 +218,7 @@ class LiveRobot:
             self.log.write("rdrop", t, e.sender, e.incarnation, e.seq, reason, int(e.duplicate))
         else:
             self.log.write("recv", t, e.sender, e.incarnation, e.seq, int(e.duplicate))
+            self._datagram = data
             self._guarded(lambda: self.host.deliver(message))
 
     def _guarded(self, fn) -> None:
@@ -229,26 +234,64 @@ class LiveRobot:
         self.log.write("view", t_s, [float(x) for x in view.P], [float(x) for x in view.I],
                        [int(bool(x)) for x in view.b], [int(bool(x)) for x in view.s], float(view.anomaly))
 
-    def _observe(self, robot: int, local: float, event, actions, before, after) -> None:
+    def _logged(self, local: float, event, actions) -> None:
+        """An event the protocol handled (``Logged``): the log's ``ev`` record, then maybe a checkpoint."""
         if isinstance(event, PredictionReady):
             kind, payload = "predict", [float(x) for x in event.p]
         elif isinstance(event, MessageReceived):
-            kind, payload = "message", encode(Envelope(event.message.sender, 0, 0, 0.0), event.message).hex()
+            kind, payload = "message", self._datagram.hex()  # as it arrived
         elif isinstance(event, TimerFired):
             kind, payload = "timer", event.name
         elif isinstance(event, Started):
             kind, payload = "started", None
         else:
             kind, payload = type(event).__name__, None
-        self.log.write("ev", local, kind, payload, [int(bool(x)) for x in after.b], [int(bool(x)) for x in after.s],
-                       [float(x) for x in after.P])
+        self.log.write("ev", local, kind, payload, outcome(actions))
         self.events += 1
         now = self.sched.now()
         if self.plan.checkpoint and now - self._saved_s >= CHECKPOINT_S:
             self._saved_s = now
             tmp = self.checkpoint_path.with_suffix(".tmp")
-            tmp.write_bytes(pickle.dumps((self.events, self.host.protocol)))
+            tmp.write_bytes(pickle.dumps((self.events, self.host.protocol.inner)))
             os.replace(tmp, self.checkpoint_path)
+
+
+def outcome(actions) -> list:
+    """What the log keeps of an event's actions: belief changes in order (["b", bits] / ["s", bits]) and
+    the number of broadcasts (["x", n]); the replay of the kit's checks must give the same."""
+    out: list = []
+    sent = 0
+    for a in actions if isinstance(actions, list) else ():
+        if isinstance(a, InternalBeliefChanged):
+            out.append(["b", [int(bool(x)) for x in a.b]])
+        elif isinstance(a, SyncBeliefChanged):
+            out.append(["s", [int(bool(x)) for x in a.s]])
+        elif isinstance(a, Broadcast):
+            sent += 1
+    out.append(["x", sent])
+    return out
+
+
+class Logged:
+    """A robot's protocol with every event it handles reported to ``report(local_t, event, actions)``;
+    everything else is the protocol's own (``inner``)."""
+
+    def __init__(self, inner, report):
+        self.inner = inner
+        self._report = report
+        self.robot_id = inner.robot_id
+        self.n_classes = inner.n_classes
+
+    def handle(self, now: float, event):
+        actions = self.inner.handle(now, event)
+        self._report(now, event, actions)
+        return actions
+
+    def view(self):
+        return self.inner.view()
+
+    def __getattr__(self, name: str):
+        return getattr(self.inner, name)
 
 
 def _die_with_parent() -> None:
