@@ -9,6 +9,11 @@ it with a greater concurrent one).
 
 Timers: ``step`` (all), ``gossip.roll``, ``gossip.merge``, ``gossip.quiet`` (ESB), ``ibs.quiet`` and
 ``ibs.forward`` (ESI).
+
+Each is a ``stage1.BeliefStack``: its Stage 1 is a component (``STAGE1``, Sample-and-Hold here) and
+its Stage 2 comes in through the public hooks (``on_belief``, ``sync_step``, ``sync_receive``, its
+timers). A subclass that sets only ``STAGE1`` runs the same Stage 2 over another Stage-1 rule (its
+``COMPONENTS`` and ``INVARIANTS`` follow); see protocols/examples/esb_entropy.py.
 """
 
 from __future__ import annotations
@@ -19,13 +24,13 @@ import numpy as np
 
 from .anomaly import AnomalyCounter, AnomalyParams
 from .base import Action, Broadcast, Message, SetTimer
+from .belief.sample_hold import SampleHoldStage1
+from .belief.stage import Stage1Step
 from .onehot import one_hot, which
-from .stage1 import SampleHold, held_state_only_at_triggers
+from .stage1 import BeliefStack
 from .stack import STEP
 from .sync.gossip import BooleanGossip, GossipMessage, GossipParams
 from .sync.ibs import FREE, Ibs, IbsMessage, IbsParams, Lane, merge_lane
-from .trigger import StateMessage
-from .wire import f32
 
 GOSSIP_ROLL = "gossip.roll"
 GOSSIP_MERGE = "gossip.merge"
@@ -59,15 +64,17 @@ def sync_is_internal(proto, now, before, after, event, actions) -> str | None:
     return None if np.array_equal(after.s, after.b) else "PureSH synchronized belief differs from its internal belief"
 
 
-class PureSH(SampleHold):
+class PureSH(BeliefStack):
     """Sample-and-Hold with s_i = b_i; broadcasts its held state every step (no ETC)."""
 
     name: ClassVar[str] = "pure_sh"
+    STAGE1 = SampleHoldStage1
     ETC: ClassVar[bool] = False
     SYNCHRONIZES = True
-    INVARIANTS = (held_state_only_at_triggers, sync_is_internal)
+    SYNC_INVARIANTS = (sync_is_internal,)
 
-    def _apply_b(self, b):
+    def on_belief(self, now: float, b: tuple[bool, ...] | None) -> list[Action]:
+        """s follows b."""
         if b is None:
             return []
         return self._set_b(b) + self._set_s(b)
@@ -106,20 +113,23 @@ def esb_sync_only_when_quiet(proto, now, before, after, event, actions) -> str |
     return None
 
 
-class ESB(SampleHold):
-    """Event trigger + Sample-and-Hold + Boolean gossip; anomaly by the counter rule."""
+class ESB(BeliefStack):
+    """Event trigger + Sample-and-Hold + Boolean gossip; anomaly by the counter rule.
+
+    Stage 2 state: ``gossip`` (``BooleanGossip``), ``anomaly`` (``AnomalyCounter``), ``live_at_check``.
+    """
 
     name: ClassVar[str] = "esb"
+    STAGE1 = SampleHoldStage1
     ETC: ClassVar[bool] = True
     SYNCHRONIZES = True
-    INVARIANTS = (
-        held_state_only_at_triggers,
+    SYNC_INVARIANTS = (
         gossip_epoch_never_decreases,
         gossip_bits_only_fall_within_epoch,
         esb_sync_only_when_quiet,
         sync_cleared_only_when_unsupported,
     )
-    COMPONENTS = {**SampleHold.COMPONENTS, "gossip": GossipParams, "anomaly": AnomalyParams}
+    SYNC_COMPONENTS = {"gossip": GossipParams, "anomaly": AnomalyParams}
 
     def _init_components(self, now: float) -> None:
         super()._init_components(now)
@@ -143,10 +153,10 @@ class ESB(SampleHold):
         self._merge_pending = True
         return [SetTimer(GOSSIP_MERGE, self.params.gossip.merge_s)]
 
-    def _on_step(self, now: float) -> list[Action]:
-        actions = super()._on_step(now)
+    def sync_step(self, now: float, step: Stage1Step) -> list[Action]:
+        """Drop from the gossip bits the classes b rejects; announce a change (merge timer)."""
         self.gossip.restrict(now, self.b)
-        return actions + self._schedule_merge()
+        return self._schedule_merge()
 
     def _on_roll(self, now: float) -> list[Action]:
         self.gossip.roll(now, self.b)
@@ -172,9 +182,8 @@ class ESB(SampleHold):
             actions += self._set_s(z)
         return actions
 
-    def _receive(self, now: float, message: Message) -> list[Action]:
-        if isinstance(message, StateMessage):
-            return super()._receive(now, message)
+    def sync_receive(self, now: float, message: Message) -> list[Action]:
+        """Count a neighbour's gossip towards the anomaly (once per epoch) and merge it."""
         if not (isinstance(message, GossipMessage) and len(message.bits) == self.n_classes):
             return []
         bits = tuple(bool(x) for x in message.bits)
@@ -261,20 +270,25 @@ def esi_sync_only_when_concluded(proto, now, before, after, event, actions) -> s
     return None
 
 
-class ESI(SampleHold):
-    """Event trigger + Sample-and-Hold + Integrated Belief Synchronizer; anomaly from the largest lane."""
+class ESI(BeliefStack):
+    """Event trigger + Sample-and-Hold + Integrated Belief Synchronizer; anomaly from the largest lane.
+
+    Its ``ibs`` messages carry the Stage-1 value (``PIGGYBACK``): it sends and reads no ``state``.
+    Stage 2 state: ``ibs`` (``Ibs``), ``anomaly`` (``AnomalyCounter``), ``result``, ``live_at_check``.
+    """
 
     name: ClassVar[str] = "esi"
+    STAGE1 = SampleHoldStage1
     ETC: ClassVar[bool] = True
+    PIGGYBACK: ClassVar[bool] = True
     SYNCHRONIZES = True
-    INVARIANTS = (
-        held_state_only_at_triggers,
+    SYNC_INVARIANTS = (
         ibs_keys_never_decrease,
         ibs_members_change_only_by_owner,
         esi_sync_only_when_concluded,
         sync_cleared_only_when_unsupported,
     )
-    COMPONENTS = {**SampleHold.COMPONENTS, "ibs": IbsParams, "anomaly": AnomalyParams}
+    SYNC_COMPONENTS = {"ibs": IbsParams, "anomaly": AnomalyParams}
 
     def _init_components(self, now: float) -> None:
         super()._init_components(now)
@@ -298,23 +312,22 @@ class ESI(SampleHold):
 
     def _message(self) -> IbsMessage:
         self.ibs.dirty = False
-        held = self.trigger.held
-        state = () if held is None else f32(held)
+        state = self.stage1.shared()
         return IbsMessage(sender=self.robot_id, seq=self._next_seq(), state=state, lanes=self.ibs.wire())
 
-    def _on_step(self, now: float) -> list[Action]:
-        actions, b = self._sample(now)
-        actions += self._apply_b(b)
-        self.ibs.step(now, which(self.b), self.live)
+    def sync_step(self, now: float, step: Stage1Step) -> list[Action]:
+        """Claim or commit lanes as b wants, count the anomaly, and send when Stage 1 shares or the
+        lanes changed."""
+        self.ibs.step(now, which(self.b), self.stage1.live)
         k = self.ibs.largest()
         if k is not None and self.ibs.lanes[k].members - {self.robot_id}:
             if self.b[k]:
                 self.anomaly.observe(agreements=1)
             else:
                 self.anomaly.observe(disagreements=1)
-        if self.fired or self.ibs.dirty:
-            actions.append(Broadcast(self._message()))
-        return actions
+        if step.share or self.ibs.dirty:
+            return [Broadcast(self._message())]
+        return []
 
     def _on_quiet(self, now: float) -> list[Action]:
         p = self.params.ibs
@@ -335,11 +348,11 @@ class ESI(SampleHold):
             actions += self._set_s(one_hot(r, self.n_classes))
         return actions
 
-    def _receive(self, now: float, message: Message) -> list[Action]:
+    def sync_receive(self, now: float, message: Message) -> list[Action]:
+        """Store the piggybacked Stage-1 value, merge the lanes; answer a claim at once, forward news later."""
         if not (isinstance(message, IbsMessage) and len(message.lanes) == self.n_classes):
             return []
-        if len(message.state) == self.n_classes:
-            self.table.offer_state(now, message.sender, message.seq, message.state)
+        self.stage1.offer(now, message.sender, message.seq, message.state)
         reply = self.ibs.merge(now, message.sender, [Lane.from_wire(w) for w in message.lanes])
         if reply:
             return [Broadcast(self._message())]

@@ -1,9 +1,24 @@
-"""Stage-1-only stacks: internal belief b_i, no synchronized belief (s_i stays empty).
+"""A stack built from a Stage-1 component, and the Stage-1-only stacks (Stage 1 + no Stage 2).
 
-``SampleHold`` is also the base of PureSH, ESB and ESI: a consensus step samples P_i into I_i when
-the event trigger fires, then applies the Sample-and-Hold counter rule to (I_i, n_i). Without
-event-triggered communication (``ETC = False``, the Stage-1 and PureSH setting) it broadcasts I_i
-every step; with it, only at trigger instants.
+``BeliefStack`` holds one Stage-1 component (``belief.stage.Stage1``: Sample-and-Hold, averaging,
+entropy fusion or neighbour variance) as ``self.stage1`` and runs it at every consensus step; a
+Stage 2 (PureSH, ESB, ESI in ``stacks``, or a stack of your own) adds its part through the public
+hooks below, without touching the Stage-1 internals. With no Stage 2 (``SampleHold``, ``Averaging``,
+``EntropyFusion``, ``NeighbourVariance``) s_i stays empty.
+
+Public hooks (stable names; docs/protocols.md, "Extension points"):
+
+* class attributes ``STAGE1`` (the component class), ``ETC`` (share only at trigger instants),
+  ``PIGGYBACK`` (Stage 2 carries the Stage-1 value in its own messages), ``SYNC_COMPONENTS`` and
+  ``SYNC_INVARIANTS`` (Stage 2's parameter components and invariants). ``COMPONENTS`` and
+  ``INVARIANTS`` follow from them (Stage 1's first) unless a class sets them itself.
+* ``make_stage1()``: build the component (at construction and every Started).
+* ``on_belief(now, b)``: what a new internal belief from Stage 1 does (default: set b, drop s when b
+  no longer supports it).
+* ``sync_step(now, step)``: Stage 2's part of the consensus step, after Stage 1 and ``on_belief``.
+* ``sync_receive(now, message)``: Stage 2's handling of a message Stage 1 did not take.
+* with the ``Stack`` API: ``_timers``/``_handlers`` (Stage 2's timers), ``_set_b``/``_set_s``,
+  ``_next_seq``, ``_extra``/``_anomaly``, ``table``, ``ewma``, ``params``.
 """
 
 from __future__ import annotations
@@ -13,13 +28,13 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .base import Action, Broadcast, Message, SetTimer
-from .belief.averaging import AverageMessage, AveragingBelief, AveragingParams
-from .belief.entropy import EntropyFusionBelief, EntropyMessage, EntropyParams
-from .belief.sample_hold import SampleHoldBelief, SampleHoldParams
-from .belief.variance import NeighbourVarianceBelief, PredictionMessage, VarianceParams
+from .belief.averaging import AveragingStage1
+from .belief.entropy import EntropyStage1
+from .belief.sample_hold import SampleHoldStage1, held_state_only_at_triggers
+from .belief.stage import Stage1, Stage1Step
+from .belief.variance import VarianceStage1
 from .stack import STEP, Stack
-from .trigger import EventTrigger, StateMessage, TriggerParams
-from .wire import f32
+from .trigger import EventTrigger
 
 
 def no_sync_belief(proto, now, before, after, event, actions) -> str | None:
@@ -27,199 +42,122 @@ def no_sync_belief(proto, now, before, after, event, actions) -> str | None:
     return "a Stage-1 stack set its synchronized belief" if after.s.any() else None
 
 
-def held_state_only_at_triggers(proto, now, before, after, event, actions) -> str | None:
-    """I changes only at a trigger instant, and then equals P exactly."""
-    if np.array_equal(before.I, after.I) or type(event).__name__ == "Started":
-        return None
-    if not (type(event).__name__ == "TimerFired" and event.name == STEP and after.extra.get("fired")):
-        return f"held state changed on {type(event).__name__} without a trigger"
-    if not np.array_equal(after.I, after.P):
-        return "held state after a trigger differs from P"
-    return None
+class BeliefStack(Stack):
+    """A stack whose internal belief comes from a Stage-1 component (``STAGE1``), with no Stage 2 of
+    its own: subclasses add one through ``on_belief``, ``sync_step``, ``sync_receive`` and timers.
 
+    A consensus step re-arms the step timer, runs ``stage1.on_step``, broadcasts the Stage-1 message
+    when the step shares (unless ``PIGGYBACK``), then calls ``on_belief`` and ``sync_step``; the
+    actions come out in that order.
+    """
 
-class SampleHold(Stack):
-    """Sample-and-Hold with no Stage 2; sends a ``state`` message every step."""
-
-    name: ClassVar[str] = "sample_hold"
+    name: ClassVar[str] = "belief_stack"
+    STAGE1: ClassVar[type[Stage1]] = SampleHoldStage1
     ETC: ClassVar[bool] = False
+    PIGGYBACK: ClassVar[bool] = False
     SYNCHRONIZES = False
+    SYNC_COMPONENTS: ClassVar[dict[str, type]] = {}
+    SYNC_INVARIANTS: ClassVar[tuple] = (no_sync_belief,)
+    COMPONENTS = {**Stack.COMPONENTS, **SampleHoldStage1.COMPONENTS}
     INVARIANTS = (held_state_only_at_triggers, no_sync_belief)
-    COMPONENTS = {**Stack.COMPONENTS, "trigger": TriggerParams, "belief": SampleHoldParams}
 
-    def _init_components(self, now: float) -> None:
-        t, r = self.params.trigger, self.params.belief
-        self.trigger = EventTrigger(t.sigma, t.min_interval_s)
-        self.rule = SampleHoldBelief(self.n_classes, r.tau, r.rho, r.hyst, r.tau_off, r.rho_off)
-        self.fired = False
-        self.n_i = 0.0
-        self.live: tuple[int, ...] = ()
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "COMPONENTS" not in cls.__dict__:
+            cls.COMPONENTS = {**Stack.COMPONENTS, **cls.STAGE1.COMPONENTS, **cls.SYNC_COMPONENTS}
+        if "INVARIANTS" not in cls.__dict__:
+            cls.INVARIANTS = (*cls.STAGE1.INVARIANTS, *cls.SYNC_INVARIANTS)
 
-    def _sample(self, now: float) -> tuple[list[Action], tuple[bool, ...] | None]:
-        """Re-arm the step, run the trigger and the belief rule; returns (actions, new b or None).
+    # ----------------------------------------------------------------- hooks
 
-        Sets ``fired`` (this step triggered), ``n_i`` (after the sample) and ``live``.
-        """
-        actions: list[Action] = [SetTimer(STEP, self.params.consensus.step_s)]
-        self.fired = False
-        self.live = tuple(self.table.live(now))
-        P = self.ewma.value
-        if P is None:
-            return actions, None
-        known = bool(self.table.states(now))
-        n_before = self.table.disagreement(now, self.trigger.held)
-        self.fired = self.trigger.decide(now, P, n_before, has_neighbours=known)
-        self.n_i = self.table.disagreement(now, self.trigger.held)
-        return actions, self.rule.update(self.trigger.held, self.n_i)
+    def make_stage1(self) -> Stage1:
+        """The Stage-1 component (called at construction and at every Started, after the table)."""
+        return self.STAGE1(self.n_classes, self.params, self.table, etc=self.ETC)
 
-    def _apply_b(self, b: tuple[bool, ...] | None) -> list[Action]:
-        """Report a changed b, and drop s if b no longer supports it."""
+    def on_belief(self, now: float, b: tuple[bool, ...] | None) -> list[Action]:
+        """Apply the internal belief Stage 1 formed this step (None: no prediction yet)."""
         if b is None:
             return []
         return self._set_b(b) + self._clear_unsupported_s()
 
-    def _state_message(self) -> StateMessage:
-        return StateMessage(sender=self.robot_id, seq=self._next_seq(), state=f32(self.trigger.held))
-
-    def _on_step(self, now: float) -> list[Action]:
-        actions, b = self._sample(now)
-        if self.trigger.held is not None and (self.fired or not self.ETC):
-            actions.append(Broadcast(self._state_message()))
-        return actions + self._apply_b(b)
-
-    def _receive(self, now: float, message: Message) -> list[Action]:
-        if isinstance(message, StateMessage) and len(message.state) == self.n_classes:
-            self.table.offer_state(now, message.sender, message.seq, message.state)
+    def sync_step(self, now: float, step: Stage1Step) -> list[Action]:
+        """Stage 2's part of a consensus step (none here)."""
         return []
 
-    def _held(self) -> np.ndarray:
-        held = self.trigger.held
-        return np.zeros(self.n_classes) if held is None else held
+    def sync_receive(self, now: float, message: Message) -> list[Action]:
+        """Stage 2's handling of a message from another robot that Stage 1 did not take (none here)."""
+        return []
 
-    def _extra(self) -> dict[str, Any]:
-        return {
-            "fired": self.fired,
-            "E": self.trigger.last_E,
-            "n_i": self.n_i,
-            "last_trigger_s": self.trigger.last_fire_s,
-            "counts": tuple(self.rule.counter.counts),
-            "live": self.live,
-        }
+    # ----------------------------------------------------------------- Stack API
 
-
-class _Periodic(Stack):
-    """A Stage-1 rule that shares a vector every step and forms b from the heard vectors."""
-
-    MESSAGE: ClassVar[type[Message]]
-    SYNCHRONIZES = False
-    INVARIANTS = (no_sync_belief,)
-
-    def _heard_values(self, now: float) -> list[Any]:
-        """What the rule needs from the live neighbours (their last shared vectors)."""
-        return list(self.table.states(now).values())
+    def _init_components(self, now: float) -> None:
+        self.stage1 = self.make_stage1()
 
     def _on_step(self, now: float) -> list[Action]:
         actions: list[Action] = [SetTimer(STEP, self.params.consensus.step_s)]
-        self.live = tuple(self.table.live(now))
-        P = self.ewma.value
-        if P is None:
-            return actions
-        b = self.rule.update(P, self._heard_values(now))
-        actions.append(Broadcast(self._message()))
-        return actions + self._set_b(b)
+        step = self.stage1.on_step(now, self.ewma.value)
+        if step.share and not self.PIGGYBACK:
+            actions.append(Broadcast(self.stage1.message(self.robot_id, self._next_seq())))
+        actions += self.on_belief(now, step.b)
+        return actions + self.sync_step(now, step)
 
     def _receive(self, now: float, message: Message) -> list[Action]:
-        if isinstance(message, self.MESSAGE):
-            value = self._payload(message)
-            if value is not None:
-                self.table.offer_state(now, message.sender, message.seq, value)
-        return []
+        if not self.PIGGYBACK and self.stage1.on_message(now, message):
+            return []
+        return self.sync_receive(now, message)
+
+    def _held(self) -> np.ndarray:
+        return self.stage1.held()
 
     def _extra(self) -> dict[str, Any]:
-        return {"counts": tuple(self.rule.counter.counts), "live": self.live}
+        return self.stage1.extra()
+
+    # ----------------------------------------------------------------- Stage-1 state, read-only
+
+    @property
+    def rule(self) -> Any:
+        """The Stage-1 belief rule (``rule.counter``: its hysteresis counter)."""
+        return self.stage1.rule
+
+    @property
+    def trigger(self) -> EventTrigger | None:
+        """The Stage-1 event trigger, or None for a rule without one."""
+        return getattr(self.stage1, "trigger", None)
+
+    @property
+    def fired(self) -> bool:
+        """Whether the last step's Stage-1 value was new (its trigger fired)."""
+        return self.stage1.fired
+
+    @property
+    def live(self) -> tuple[int, ...]:
+        """Live neighbour ids at the last consensus step."""
+        return self.stage1.live
 
 
-class Averaging(_Periodic):
+class SampleHold(BeliefStack):
+    """Sample-and-Hold with no Stage 2; sends a ``state`` message every step."""
+
+    name: ClassVar[str] = "sample_hold"
+    STAGE1 = SampleHoldStage1
+
+
+class Averaging(BeliefStack):
     """Iterated nearest-neighbour average consensus; sends an ``average`` message every step."""
 
     name: ClassVar[str] = "averaging"
-    MESSAGE = AverageMessage
-    COMPONENTS = {**Stack.COMPONENTS, "belief": AveragingParams}
-
-    def _init_components(self, now: float) -> None:
-        r = self.params.belief
-        self.rule = AveragingBelief(self.n_classes, r.on, r.off, r.hyst)
-        self.live: tuple[int, ...] = ()
-
-    def _payload(self, message: AverageMessage):
-        return message.x if len(message.x) == self.n_classes else None
-
-    def _message(self) -> AverageMessage:
-        return AverageMessage(sender=self.robot_id, seq=self._next_seq(), x=f32(self.rule.x))
-
-    def _held(self) -> np.ndarray:
-        return self.rule.x
+    STAGE1 = AveragingStage1
 
 
-class EntropyFusion(_Periodic):
+class EntropyFusion(BeliefStack):
     """Strongest choice plus entropy certainty; sends an ``entropy`` message every step."""
 
     name: ClassVar[str] = "entropy"
-    MESSAGE = EntropyMessage
-    COMPONENTS = {**Stack.COMPONENTS, "belief": EntropyParams}
-
-    def _init_components(self, now: float) -> None:
-        r = self.params.belief
-        self.rule = EntropyFusionBelief(self.n_classes, r.on, r.off, r.hyst)
-        self._choice = (0, 0.0)
-        self.live: tuple[int, ...] = ()
-
-    def _heard_values(self, now: float) -> list[tuple[int, float]]:
-        return [(int(v[0]), float(v[1])) for v in self.table.states(now).values()]
-
-    def _on_step(self, now: float) -> list[Action]:
-        P = self.ewma.value
-        if P is not None:
-            self._choice = self.rule.choice(P)
-        return super()._on_step(now)
-
-    def _payload(self, message: EntropyMessage):
-        if 0 <= message.choice < self.n_classes and 0.0 <= message.certainty <= 1.0:
-            return (float(message.choice), float(message.certainty))
-        return None
-
-    def _message(self) -> EntropyMessage:
-        choice, c = self._choice
-        return EntropyMessage(sender=self.robot_id, seq=self._next_seq(), choice=choice, certainty=f32([c])[0])
-
-    def _held(self) -> np.ndarray:
-        return self.rule.support
+    STAGE1 = EntropyStage1
 
 
-class NeighbourVariance(_Periodic):
+class NeighbourVariance(BeliefStack):
     """Lowest-disagreement candidate class; sends a ``prediction`` message every step."""
 
     name: ClassVar[str] = "variance"
-    MESSAGE = PredictionMessage
-    COMPONENTS = {**Stack.COMPONENTS, "belief": VarianceParams}
-
-    def _init_components(self, now: float) -> None:
-        r = self.params.belief
-        self.rule = NeighbourVarianceBelief(self.n_classes, r.on, r.off, r.max_d, r.off_d, r.hyst)
-        self._shared = np.zeros(self.n_classes)
-        self.live: tuple[int, ...] = ()
-
-    def _on_step(self, now: float) -> list[Action]:
-        P = self.ewma.value
-        if P is not None:
-            self._shared = P
-        return super()._on_step(now)
-
-    def _payload(self, message: PredictionMessage):
-        return message.P if len(message.P) == self.n_classes else None
-
-    def _message(self) -> PredictionMessage:
-        return PredictionMessage(sender=self.robot_id, seq=self._next_seq(), P=f32(self._shared))
-
-    def _held(self) -> np.ndarray:
-        return self._shared
+    STAGE1 = VarianceStage1

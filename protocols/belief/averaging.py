@@ -20,9 +20,10 @@ import numpy as np
 
 from ..base import Message
 from ..params import check, param
-from ..wire import F32_BYTES, SEQ_BYTES
+from ..wire import F32_BYTES, SEQ_BYTES, f32
 from .hysteresis import HysteresisCounter
 from .sample_hold import HYST_DOC
+from .stage import PeriodicStage1
 
 
 @dataclass(frozen=True)
@@ -72,3 +73,31 @@ class AveragingBelief:
         w = int(np.argmax(self.x))
         qualifies = bool(self.x[w] >= self.on)
         return self.counter.step(w, qualifies, (not qualifies) and bool(self.x[w] < self.off))
+
+
+class AveragingStage1(PeriodicStage1):
+    """Stage 1 by averaging: shares x_i in an ``average`` message every step; I shows x_i."""
+
+    name: ClassVar[str] = "averaging"
+    COMPONENTS: ClassVar[dict[str, type]] = {"belief": AveragingParams}
+    MESSAGE = AverageMessage
+
+    def __init__(self, n_classes, params, table, *, etc=False):
+        super().__init__(n_classes, params, table, etc=etc)
+        r = params.belief
+        self.rule = AveragingBelief(self.n_classes, r.on, r.off, r.hyst)
+
+    def shared(self) -> tuple[float, ...]:
+        return f32(self.rule.x)
+
+    def message(self, sender: int, seq: int) -> AverageMessage:
+        return AverageMessage(sender=sender, seq=seq, x=self.shared())
+
+    def _values(self, message: AverageMessage):
+        return message.x
+
+    def _accept(self, values):
+        return values if len(values) == self.n_classes else None
+
+    def held(self) -> np.ndarray:
+        return self.rule.x

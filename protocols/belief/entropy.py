@@ -20,9 +20,10 @@ import numpy as np
 
 from ..base import Message
 from ..params import check, param
-from ..wire import CLASS_BYTES, F32_BYTES, SEQ_BYTES
+from ..wire import CLASS_BYTES, F32_BYTES, SEQ_BYTES, f32
 from .hysteresis import HysteresisCounter
 from .sample_hold import HYST_DOC
+from .stage import PeriodicStage1
 
 
 @dataclass(frozen=True)
@@ -91,3 +92,46 @@ class EntropyFusionBelief:
         w = int(np.argmax(self.support))
         qualifies = bool(self.support[w] >= self.on)
         return self.counter.step(w, qualifies, (not qualifies) and bool(self.support[w] < self.off))
+
+
+class EntropyStage1(PeriodicStage1):
+    """Stage 1 by entropy fusion: shares (k_i, c_i) in an ``entropy`` message every step; I shows the
+    support. Shared as two wire values, (k_i, c_i), when carried inside another message."""
+
+    name: ClassVar[str] = "entropy"
+    COMPONENTS: ClassVar[dict[str, type]] = {"belief": EntropyParams}
+    MESSAGE = EntropyMessage
+
+    def __init__(self, n_classes, params, table, *, etc=False):
+        super().__init__(n_classes, params, table, etc=etc)
+        r = params.belief
+        self.rule = EntropyFusionBelief(self.n_classes, r.on, r.off, r.hyst)
+        self._choice = (0, 0.0)
+
+    def _remember(self, P: np.ndarray) -> None:
+        self._choice = self.rule.choice(P)
+
+    def _heard(self, now: float) -> list[tuple[int, float]]:
+        return [(int(v[0]), float(v[1])) for v in self.table.states(now).values()]
+
+    def shared(self) -> tuple[float, ...]:
+        choice, c = self._choice
+        return (float(choice), f32([c])[0])
+
+    def message(self, sender: int, seq: int) -> EntropyMessage:
+        choice, c = self._choice
+        return EntropyMessage(sender=sender, seq=seq, choice=choice, certainty=f32([c])[0])
+
+    def _values(self, message: EntropyMessage):
+        return (message.choice, message.certainty)
+
+    def _accept(self, values):
+        if len(values) != 2:
+            return None
+        choice, c = values
+        if 0 <= choice < self.n_classes and float(choice).is_integer() and 0.0 <= c <= 1.0:
+            return (float(choice), float(c))
+        return None
+
+    def held(self) -> np.ndarray:
+        return self.rule.support

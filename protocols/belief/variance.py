@@ -20,9 +20,10 @@ import numpy as np
 
 from ..base import Message
 from ..params import check, param
-from ..wire import F32_BYTES, SEQ_BYTES
+from ..wire import F32_BYTES, SEQ_BYTES, f32
 from .hysteresis import HysteresisCounter
 from .sample_hold import HYST_DOC
+from .stage import PeriodicStage1
 
 
 @dataclass(frozen=True)
@@ -85,3 +86,35 @@ class NeighbourVarianceBelief:
         qualifies = candidate and bool(self.d[w] <= self.max_d)
         fails = (not qualifies) and bool(P[w] < self.off or self.d[w] > self.off_d)
         return self.counter.step(w, qualifies, fails)
+
+
+class VarianceStage1(PeriodicStage1):
+    """Stage 1 by neighbour variance: shares P_i in a ``prediction`` message every step; I shows P_i."""
+
+    name: ClassVar[str] = "variance"
+    COMPONENTS: ClassVar[dict[str, type]] = {"belief": VarianceParams}
+    MESSAGE = PredictionMessage
+
+    def __init__(self, n_classes, params, table, *, etc=False):
+        super().__init__(n_classes, params, table, etc=etc)
+        r = params.belief
+        self.rule = NeighbourVarianceBelief(self.n_classes, r.on, r.off, r.max_d, r.off_d, r.hyst)
+        self._shared = np.zeros(self.n_classes)
+
+    def _remember(self, P: np.ndarray) -> None:
+        self._shared = P
+
+    def shared(self) -> tuple[float, ...]:
+        return f32(self._shared)
+
+    def message(self, sender: int, seq: int) -> PredictionMessage:
+        return PredictionMessage(sender=sender, seq=seq, P=self.shared())
+
+    def _values(self, message: PredictionMessage):
+        return message.P
+
+    def _accept(self, values):
+        return values if len(values) == self.n_classes else None
+
+    def held(self) -> np.ndarray:
+        return self._shared

@@ -21,7 +21,7 @@ class HysteresisOffByOne(SampleHold):
 
     def _init_components(self, now):
         super()._init_components(now)
-        self.rule.counter.__class__ = _OffByOne
+        self.stage1.rule.counter.__class__ = _OffByOne
 
 
 class EntropyHysteresisOffByOne(EntropyFusion):
@@ -31,7 +31,7 @@ class EntropyHysteresisOffByOne(EntropyFusion):
 
     def _init_components(self, now):
         super()._init_components(now)
-        self.rule.counter.__class__ = _OffByOne
+        self.stage1.rule.counter.__class__ = _OffByOne
 
 
 class QualifiesOnOffThreshold(SampleHold):
@@ -41,7 +41,7 @@ class QualifiesOnOffThreshold(SampleHold):
 
     def _init_components(self, now):
         super()._init_components(now)
-        self.rule.tau = self.rule.tau_off
+        self.stage1.rule.tau = self.stage1.rule.tau_off
 
 
 class TriggerInverted(SampleHold):
@@ -66,7 +66,7 @@ class TriggerInverted(SampleHold):
                     return fire
                 return super().decide(now, P, n, has_neighbours)
 
-        self.trigger.__class__ = Inverted
+        self.stage1.trigger.__class__ = Inverted
 
 
 class _Immortal(NeighbourTable):
@@ -104,7 +104,7 @@ class PureShLagsOneStep(PureSH):
 
     CATCHES = ("invariants",)
 
-    def _apply_b(self, b):
+    def on_belief(self, now, b):
         previous = self.b
         if b is None:
             return []
