@@ -1,1 +1,2 @@
-"""Worked example protocols (docs/tutorial.md): written against ``syncsbc.protocols.base`` alone."""
+"""Worked example protocols: ``majority`` (docs/tutorial.md) is written against ``syncsbc.protocols.base``
+alone; ``esb_entropy`` builds on a built-in stack through its extension points (docs/protocols.md)."""
