@@ -18,7 +18,8 @@ Shortening: the one mechanism is SHORTER, a table of (regex on the command or py
 and extra arguments), applied before a command runs; every command still runs, only with a shorter
 simulation, fewer seeds or epochs, or fewer examples. A command that no rule shortens must finish within
 UNSHORTENED_S; when it does not, the failure says to add a rule. The commands actually run are printed
-(``pytest -s`` shows them). The dataset and training recipes of docs/classifier.md are HEAVY: they run
+(``pytest -s`` shows them). A block holding a compound command (a ``for`` loop, ``case``, ...) runs as one
+script, with the substitutions of its rule applied to the whole text. The dataset and training recipes of docs/classifier.md are HEAVY: they run
 only with SYNCSBC_DOCS_SLOW=1.
 """
 
@@ -37,6 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PAGES = ["README.md", *sorted(f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md"))]
 DELEGATED = {"docs/results.md": "tests/test_docs_results.py", "docs/tutorial.md": "tests/test_tutorial.py"}
 LANGS = {"bash": "bash", "sh": "bash", "console": "bash", "python": "python"}
+SCRIPT = re.compile(r"^\s*(for|while|until|if|case)\s", re.M)  # a compound command: the block is one script
 FENCE = re.compile(r"^```(\w+)[^\n]*\n(.*?)^```", re.M | re.S)
 # (page, block index) -> the block reads what the previous block of the page wrote: run both in one item.
 JOINED = {("docs/classifier.md", 3)}
@@ -62,6 +64,8 @@ class Rule:
 
 DATAGEN = ((r"--seeds [\d,]+", "--seeds 0"), (r"--robots \d+", "--robots 3"), (r"--variants \d+", "--variants 1"),
            (r"--duration 300", "--duration 250"), (r"--unconverged \w+", ""), (r"--controllers \S+", ""))
+SEEDS = ((r"for s in 0 1 2;", "for s in 0;"), (r"for s in 0 1;", "for s in 0;"), (r'seeds="0 1 2"', 'seeds="0"'),
+         (r'seeds="0 1"', 'seeds="0"'))
 SHORTER = [
     Rule(r"^syncsbc run ", "5 simulated seconds", extra="--set duration_s=5"),
     Rule(r"^syncsbc sweep ", "5 simulated seconds per run", subs=((r"--set duration_s=\d+", ""),),
@@ -78,7 +82,16 @@ SHORTER = [
          subs=((r"--epochs \d+", ""), (r"--width \d+", ""), (r"--train-stride \d+", "")),
          extra="--epochs 1 --width 8 --train-stride 600"),
     Rule(r"duration_s=90", "9 simulated seconds", subs=((r"duration_s=90", "duration_s=9"),)),
+    # calibration recipes of docs/metrics.md (scripts: loops over scenarios and seeds): one seed per scenario;
+    # the 100- and 1000-robot ones with 20 and 30 robots, each run just past its annotated stabilization time
+    # (the 1000-robot recipe keeps both seeds: its annotations name both)
+    Rule(r"runs/scale100/", "one seed, 20 and 30 robots instead of 100 and 1000, runs just past the annotations",
+         subs=SEEDS[2:] + ((r"robots\.count=100\b", "robots.count=20"), (r"robots\.count=1000\b", "robots.count=30"),
+                       (r"duration_s=400", "duration_s=160"), (r"duration_s=1500", "duration_s=520"))),
+    Rule(r"runs/(examples|size)", "one seed per scenario, 60 simulated seconds (past every annotation)",
+         subs=SEEDS + ((r'(syncsbc run "\$f" --seed "\$s")', r"\1 --set duration_s=60"),)),
     Rule(r"duration_s=60", "5 simulated seconds", subs=((r"duration_s=60", "duration_s=5"),)),
+    Rule(r"^syncsbc live ", "20 run seconds at 4x real time", extra="--duration 20 --time-scale 4"),
 ]
 
 
@@ -112,10 +125,16 @@ def commands(body: str) -> list[str]:
     return out
 
 
-def shorten(code: str) -> tuple[str, Rule | None]:
-    """``code`` after the first rule of SHORTER that matches it (first line for a command), and that rule."""
+def shorten(code: str, script: bool = False) -> tuple[str, Rule | None]:
+    """``code`` after the first rule of SHORTER that matches it (first line for a command), and that rule.
+
+    A ``script`` (a block run whole) gets the rule's substitutions everywhere and no extra arguments."""
     for rule in SHORTER:
         if re.search(rule.match, code, re.M):
+            if script:
+                for pattern, repl in rule.subs:
+                    code = re.sub(pattern, repl, code)
+                return code, rule
             head, sep, rest = code.partition("\n")
             for pattern, repl in rule.subs:
                 head, rest = re.sub(pattern, repl, head), re.sub(pattern, repl, rest)
@@ -185,6 +204,11 @@ def test_documented_block_runs(page, blocks, tmp_path):
                 continue
             code, rule = shorten(body)
             run_one([sys.executable, "-c", code], code, rule, cwd, env)
+            ran += 1
+            continue
+        if SCRIPT.search(body):  # loops span lines: the block runs as one script, shortened as a whole
+            code, rule = shorten(body, script=True)
+            run_one(["bash", "-e", "-c", code], code, rule, cwd, env)
             ran += 1
             continue
         for cmd in commands(body):
