@@ -24,6 +24,7 @@ journaled, so the same scenario and seed give a byte-identical ``messages.csv``.
 from __future__ import annotations
 
 import math
+from heapq import heappush
 from typing import Callable, Sequence
 
 import networkx as nx
@@ -133,7 +134,12 @@ class Medium:
         self._link = self.faults.link_state(-math.inf)
         self._nbrs = Neighbourhoods(positions, self._reach2)
         self._callbacks = [self._arrive]
+        self._copy_callbacks = [self._arrive_copy]
         self._pool: list[_Arrival] = []  # fired arrivals, reused by _event
+        self._copy_pool: list[_Arrival] = []  # fired single-copy arrivals
+        # SimPy's heap and event counter: arrivals are pushed as env.schedule pushes them, without its call.
+        self._queue, self._eid = env._queue, env._eid
+        self._jot = journal.appender()
         self._draw = self.latency.draw
         #: lean broadcasts schedule one arrival per transmission directly
         self._lean_tx = not self.latency.per_copy and self._dup is None
@@ -181,13 +187,32 @@ class Medium:
             # Nothing but loss can stop a copy at send time.
             recv, lost = self.loss.split(sender, recv, [q**0.5 for q in d2] if self.loss.needs_distance else None)
             if lost:
-                journal.record(now, LOSS, mid, tuple(lost))
+                self._jot((now, LOSS, mid, tuple(lost), False))
                 if not recv:
                     return mid
-            if self._lean_tx:
-                self._schedule_transmission(now, mid, message, sender, recv if type(recv) is tuple else tuple(recv), None, now)
-            else:
+            if not self._lean_tx:
                 self._schedule(now, mid, message, sender, recv, None, now)
+                return mid
+            # _schedule_transmission inlined: one arrival for every copy, pushed on SimPy's heap.
+            t = now + self._draw()
+            if self._fifo:
+                last = self._last_tx[sender]
+                if t < last:
+                    t = last
+            delay = t - now
+            if now + delay < t or delay < 0.0:
+                delay, t = self._at(now, t)
+            if self._fifo:
+                self._last_tx[sender] = now + delay
+            payload = (mid, message, sender, recv if type(recv) is tuple else tuple(recv), None, False, now, now)
+            pool = self._pool
+            if pool:
+                event = pool.pop()
+                event.callbacks = self._callbacks
+                event.payload = payload
+            else:
+                event = _Arrival(self.env, self._callbacks, payload)
+            heappush(self._queue, (now + delay, NORMAL, next(self._eid), event))
             return mid
         return self._broadcast_checked(now, mid, message, nbytes, sender, recv, d2, state)
 
@@ -305,6 +330,30 @@ class Medium:
         if not latency.per_copy:
             t = self._schedule_transmission(now, mid, message, sender, tuple(recv), verdict, tx_end)
             first = dict.fromkeys(passed, t) if self._dup is not None else None
+        elif verdict is None and self._dup is None and self._simple_arrival:
+            # Every copy passed and lands on its own: a lean event per copy, pushed on SimPy's heap.
+            queue, eid, pool, callbacks = self._queue, self._eid, self._copy_pool, self._copy_callbacks
+            last_link, base = self._last_link, sender * self.n_robots
+            first = None
+            for j, d in zip(recv, latency.delays(sender, recv)):
+                t = tx_end + d
+                if fifo:
+                    prev = last_link.get(base + j, t)
+                    if t < prev:
+                        t = prev
+                delay = t - now
+                if now + delay < t or delay < 0.0:
+                    delay, t = at(now, t)
+                if fifo:
+                    last_link[base + j] = now + delay
+                payload = (mid, message, sender, j, now, tx_end)
+                if pool:
+                    ev = pool.pop()
+                    ev.callbacks = callbacks
+                    ev.payload = payload
+                else:
+                    ev = _Arrival(env, callbacks, payload)
+                heappush(queue, (now + delay, NORMAL, next(eid), ev))
         else:
             schedule, last_link, base = env.schedule, self._last_link, sender * self.n_robots
             delays = latency.delays(sender, recv)
@@ -336,18 +385,38 @@ class Medium:
 
     # ----------------------------------------------------------------- delivering
 
+    def _arrive_copy(self, event: _Arrival) -> None:
+        """One copy that passed every send-time check, on its own event (per-copy latency)."""
+        mid, message, sender, j, t_send, tx_end = event.payload
+        self._copy_pool.append(event)
+        if self._n_crashed == 0 and (not self._link_faults or not self._link_state(self.env.now).radio_off):
+            self._jot((self.env.now, DELIVER, mid, (j,), False))
+            self._deliver(j, message)
+            return
+        self._land(mid, message, sender, (j,), None, False, t_send, tx_end)
+
     def _arrive(self, event: _Arrival) -> None:
-        mid, message, sender, recv, verdict, dup, t_send, tx_end = event.payload
+        payload = event.payload
         # SimPy is done with a fired event once its callbacks ran; reuse it for a later arrival.
         self._pool.append(event)
-        now = self.env.now
-        if verdict is None and self._simple_arrival and self._n_crashed == 0:
+        if payload[4] is None and self._simple_arrival and self._n_crashed == 0:
+            now = self.env._now
             if not self._link_faults or not self._link_state(now).radio_off:
-                self.journal.record(now, DELIVER, mid, recv, dup)
+                mid, message, _, recv, _, dup, _, _ = payload
+                self._jot((now, DELIVER, mid, recv, dup))
                 deliver = self._deliver
                 for j in recv:
                     deliver(j, message)
                 return
+        self._land(*payload)
+
+    def _land(
+        self, mid: int, message: Message, sender: int, recv: Sequence[int], verdict: tuple | None, dup: bool,
+        t_send: float, tx_end: float,
+    ) -> None:
+        """Journal and deliver the copies of ``mid`` to ``recv`` arriving now (``verdict``: deferred send-time
+        verdicts, None when every copy passed) with every arrival check."""
+        now = self.env.now
         verdict = list(verdict) if verdict is not None else [0] * len(recv)
         verdict = self._arrival_verdicts(now, sender, recv, verdict, dup, t_send, tx_end, mid)
         self._record_groups(now, mid, recv, verdict, dup)

@@ -1,0 +1,115 @@
+"""The medium's lean paths and the columnar journal decide and record exactly what the general paths do.
+
+The lean paths (a broadcast that only loss can stop, one arrival per transmission or a bare event per
+copy, journal entries appended in one call) are switched off on a twin medium, which then takes every
+general check; both twins see the same seeded random broadcasts and must journal the same bytes and
+deliver the same messages at the same times. The journal's compaction into column chunks (and its
+streaming) must not change what it reads back.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import simpy
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from syncsbc.core.rng import RandomStreams
+from syncsbc.net import journal as journal_module
+from syncsbc.net.journal import MessageJournal
+from syncsbc.net.medium import Medium
+from syncsbc.net.scripted import Beacon
+from syncsbc.scenario.faults import FaultsConfig
+from syncsbc.scenario.network import NetworkConfig
+
+LATENCIES = {
+    "exp-tx": {"model": "exponential", "min_s": 0.002, "mean_s": 0.05, "per": "transmission"},
+    "exp-copy": {"model": "exponential", "min_s": 0.002, "mean_s": 0.05, "per": "copy"},
+    "const-copy": {"model": "constant", "delay_s": 0.01, "per": "copy"},
+    "uniform-tx": {"model": "uniform", "low_s": 0.0, "high_s": 0.03, "per": "transmission"},
+}
+
+
+def drive(network: dict, seed: int, n: int, lean: bool, moving: bool, sends: int = 60):
+    """Seeded random broadcasts over ``n`` robots (moving or not); (journal csv lines, deliveries)."""
+    env = simpy.Environment()
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0.0, 2.0, (n, 2))
+    base, vel = pos.copy(), rng.uniform(-0.2, 0.2, (n, 2))
+    got: list[tuple[float, int, int]] = []
+    journal = MessageJournal()
+    cfg = NetworkConfig.model_validate({"radius_m": 0.8, **network})
+    medium = Medium(env, cfg, FaultsConfig(), RandomStreams(seed), n, lambda: pos,
+                    lambda j, m: got.append((env.now, j, m.seq)), journal)
+    if not lean:
+        medium._lean = medium._lean_tx = medium._simple_arrival = False
+    times = np.sort(rng.uniform(0.0, 3.0, sends))
+    senders = rng.integers(0, n, sends)
+
+    def script():
+        for k, (t, i) in enumerate(zip(times.tolist(), senders.tolist())):
+            yield env.timeout(t - env.now)
+            medium.broadcast(i, Beacon(sender=i, seq=k))
+
+    def physics():
+        while True:
+            yield env.timeout(0.02)
+            pos[:] = base + vel * env.now
+
+    env.process(script())
+    if moving:
+        env.process(physics())
+    env.run(4.0)
+    return list(journal.rows()), got
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    latency=st.sampled_from(sorted(LATENCIES)),
+    loss_p=st.sampled_from([0.0, 0.1, 0.5]),
+    seed=st.integers(0, 2**16),
+    n=st.integers(2, 30),
+    moving=st.booleans(),
+)
+def test_lean_paths_give_the_general_paths_verdicts_draws_and_times(latency, loss_p, seed, n, moving):
+    network = {"latency": LATENCIES[latency], "loss": {"model": "bernoulli", "p": loss_p}}
+    lean = drive(network, seed, n, lean=True, moving=moving)
+    general = drive(network, seed, n, lean=False, moving=moving)
+    assert lean == general
+    assert any(row[1] == "deliver" for row in lean[0]) or not lean[1]
+
+
+def test_lean_paths_deliver_in_fifo_order_like_the_general_ones():
+    network = {"latency": LATENCIES["exp-copy"], "ordering": "fifo", "loss": {"model": "bernoulli", "p": 0.2}}
+    assert drive(network, 7, 12, lean=True, moving=True) == drive(network, 7, 12, lean=False, moving=True)
+
+
+@pytest.mark.parametrize("chunk", [1, 3, 50])
+def test_compacted_and_streamed_journal_reads_back_what_was_recorded(chunk, monkeypatch, tmp_path):
+    network = {"latency": LATENCIES["exp-copy"], "loss": {"model": "bernoulli", "p": 0.3}, "duplicate_p": 0.1}
+    whole = drive(network, 3, 15, lean=True, moving=True)
+    monkeypatch.setattr(journal_module, "CHUNK_ENTRIES", chunk)
+    assert drive(network, 3, 15, lean=True, moving=True) == whole
+
+    plain, streamed = MessageJournal(), MessageJournal(stream=tmp_path / "messages.csv")
+    rng = np.random.default_rng(chunk)
+    for k in range(200):
+        receivers = tuple(rng.permutation(9)[: k % 4].tolist())
+        for j in (plain, streamed):
+            mid = j.send(k * 0.1, k % 7, "beacon" if k % 3 else "vote,x", 20 + k % 5)
+            j.record(k * 0.1 + 0.01, 1, mid, receivers)
+            j.record(k * 0.1 + 0.02, 2, mid, (k % 9,), dup=bool(k % 2))
+    assert streamed.entries == plain.entries and streamed.messages == plain.messages
+    assert len(streamed) == len(plain)
+    a, b = plain.columns(), streamed.columns()
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
+    assert a["t_s"].dtype == float and a["code"].dtype == np.int8 and a["receiver"].dtype == np.int64
+    plain.write_csv(tmp_path / "plain.csv")
+    streamed.write_csv(tmp_path / "messages.csv")  # closes the stream: the file is already in place
+    streamed.write_csv(tmp_path / "copy.csv")
+    want = (tmp_path / "plain.csv").read_bytes()
+    assert (tmp_path / "messages.csv").read_bytes() == want == (tmp_path / "copy.csv").read_bytes()
+    assert MessageJournal.read_csv(tmp_path / "messages.csv").write_csv(tmp_path / "again.csv").read_bytes() == want
