@@ -52,6 +52,7 @@ def register(app: typer.Typer) -> None:
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
         force: bool = typer.Option(False, "--force", help="Reuse a non-empty --out: remove the run files it holds first."),
         parquet: bool = typer.Option(False, "--parquet", help="Also write the tables as NAME.parquet (smaller, faster to load as DataFrames)."),
+        stream: bool = typer.Option(None, "--stream/--no-stream", help="Write robots.csv, tof.npz and messages.csv while the run goes, in bounded memory (default: when the rows would exceed 256 MiB)."),
     ) -> None:
         """Simulate a scenario and write scenario.yaml, summary.json, metrics.csv, robots.csv, tof.npz."""
         from ..scenario import load_scenario
@@ -64,8 +65,16 @@ def register(app: typer.Typer) -> None:
         out_dir = out if out is not None else default_run_dir(scenario.name, scenario.seed)
         prepare_run_dir(out_dir, force)  # before simulating: a refused --out costs nothing
         console = Console(stderr=True)
+        from rich.markup import escape
+
+        from ..learn.card import check_scenario, warning_line
+
+        ranges, outside = check_scenario(scenario)  # before the run, in one line; summary.json records it too
+        if outside:
+            console.print(f"[bold yellow]warning:[/] {escape(warning_line(outside, ranges))}", highlight=False,
+                          soft_wrap=True)
         if quiet or as_json:
-            result = simulate(scenario)
+            result = simulate(scenario, out_dir=out_dir, stream=stream)
         else:
             with Progress(
                 TextColumn("[bold]simulating[/]"), BarColumn(), TextColumn("{task.fields[t]}"),
@@ -76,7 +85,7 @@ def register(app: typer.Typer) -> None:
                 def progress(now: float, total: float) -> None:
                     bar.update(task, completed=now, t=f"{now:.0f}/{total:g} s")
 
-                result = simulate(scenario, progress=progress)
+                result = simulate(scenario, progress=progress, out_dir=out_dir, stream=stream)
         result.write(out_dir)
         if parquet:
             from ..report.frames import write_parquet

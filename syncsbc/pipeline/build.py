@@ -48,9 +48,10 @@ def truth_port(kernel: Kernel, classes: tuple[str, ...]) -> Callable[[np.ndarray
     return truth
 
 
-def build_onboard(scenario: Scenario, kernel: Kernel) -> Onboard:
+def build_onboard(scenario: Scenario, kernel: Kernel, journal: MessageJournal | None = None) -> Onboard:
     """The classifier, protocol stacks, fault timeline and radio of all robots of ``kernel``'s run,
-    attached to it (its sensor reads feed the classifier, a crash halts the robot's motors)."""
+    attached to it (its sensor reads feed the classifier, a crash halts the robot's motors). ``journal``:
+    the medium's message journal (a streaming one); a new in-memory one by default."""
     sc = scenario
     n = kernel.n
     streams = kernel.streams
@@ -77,7 +78,7 @@ def build_onboard(scenario: Scenario, kernel: Kernel) -> Onboard:
 
     medium = Medium(
         kernel.env, sc.network, faults, streams, n, positions=kernel.world.positions,
-        deliver=deliver, journal=MessageJournal(), obstacles=walls, body_radius_m=sc.robots.radius_m,
+        deliver=deliver, journal=journal if journal is not None else MessageJournal(), obstacles=walls, body_radius_m=sc.robots.radius_m,
     )
     jitter = sc.control.boot_jitter_s
     boots = streams.generator("boot").uniform(0.0, jitter, n) if jitter > 0 else np.zeros(n)

@@ -7,6 +7,8 @@ the blocks into the summary, in the order summary.json lists them.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..measure.groups import group_series, groups_block
 from ..measure.messages import messages_block, send_senders, sends
 from ..measure.summary import RobotFault
@@ -16,9 +18,12 @@ from ..sim.result import RunResult
 from .onboard import Onboard
 
 
-def add_onboard_results(result: RunResult, onboard: Onboard, scenario: Scenario) -> None:
+def add_onboard_results(
+    result: RunResult, onboard: Onboard, scenario: Scenario, groups: tuple[np.ndarray, np.ndarray] | None = None
+) -> None:
     """Add messages.csv, beliefs.csv and summary.json's ``protocol``, ``messages``, ``sync`` and
-    ``groups`` blocks (and ``robot_faults`` when a robot crashed or restarted) to ``result``."""
+    ``groups`` blocks (and ``robot_faults`` when a robot crashed or restarted) to ``result``. ``groups``:
+    (sample times s, group counts) counted while the run streamed its rows; else from ``result.robots``."""
     journal, log, classes = onboard.medium.journal, onboard.log, onboard.classes
     n = onboard.n
     result.extra_files["messages.csv"] = journal.write_csv
@@ -34,7 +39,7 @@ def add_onboard_results(result: RunResult, onboard: Onboard, scenario: Scenario)
         message_senders=send_senders(columns),
     )
     radius = scenario.network.radius_m
-    g_times, g_counts = group_series(result.robots, n, radius)
+    g_times, g_counts = groups if groups is not None else group_series(result.robots, n, radius)
     summary.groups = groups_block(g_times, g_counts, radius, summary.sync.t_gt_s)
     if log.events:
         summary.robot_faults = [RobotFault(time_s=t, robot=r, event=e) for t, r, e in log.events]

@@ -5,16 +5,27 @@ the kernel (:mod:`syncsbc.sim.kernel`: physics, sensing, time) and, unless ``pro
 'none', the on-board pipeline wired to it (:func:`.build.build_onboard`: classifier, protocol stacks,
 fault timeline, radio medium). After the kernel's run it adds the on-board part's files and summary
 blocks (:func:`.results.add_onboard_results`).
+
+Given the run directory (``out_dir``), a run whose rows would be large (:func:`.stream.should_stream`, or
+``stream=True``) streams robots.csv, tof.npz and messages.csv there as it goes (:mod:`.stream`); its
+result's ``write`` to the same directory then adds the other files.
 """
 
 from __future__ import annotations
 
+import time
+from pathlib import Path
+
+from ..learn.card import check_scenario
+from ..measure.summary import WallBlock
+from ..net.journal import MessageJournal
 from ..scenario import Scenario
 from ..sim.kernel import Kernel, ProgressFn
 from ..sim.result import RunResult
 from .build import build_onboard, runs_protocol
 from .onboard import Onboard
 from .results import add_onboard_results
+from .stream import RunStream, should_stream
 
 
 class Simulation:
@@ -24,10 +35,21 @@ class Simulation:
     or None when the scenario runs no protocol (physics only).
     """
 
-    def __init__(self, scenario: Scenario):
+    def __init__(self, scenario: Scenario, out_dir: str | Path | None = None, stream: bool | None = None):
+        started = time.perf_counter()
         self.scenario = scenario
         self.kernel = Kernel(scenario)
-        self.onboard: Onboard | None = build_onboard(scenario, self.kernel) if runs_protocol(scenario) else None
+        protocol = runs_protocol(scenario)
+        #: the run-directory stream of robots.csv and tof.npz, or None when rows are held in memory
+        self.stream: RunStream | None = None
+        journal = None
+        if out_dir is not None and should_stream(scenario, stream):
+            radius = scenario.network.radius_m if protocol else None
+            self.stream = RunStream(out_dir, self.kernel.n, tof=scenario.output.tof_stream, radius_m=radius)
+            self.kernel.recorder.sink = self.stream
+            journal = MessageJournal(stream=Path(out_dir) / "messages.csv")
+        self.onboard: Onboard | None = build_onboard(scenario, self.kernel, journal) if protocol else None
+        self._startup_s = time.perf_counter() - started
 
     def run(self, progress: ProgressFn | None = None) -> RunResult:
         """Simulate ``duration_s`` seconds and return the result (nothing is written to disk).
@@ -35,14 +57,27 @@ class Simulation:
         if self.onboard is not None:
             self.onboard.start()  # boots and crashes go on the heap before the first tick
         result = self.kernel.run(progress)
+        ended = time.perf_counter()
+        groups = None
+        if self.stream is not None:
+            result.streamed.update(self.stream.close())
+            groups = self.stream.group_series()
         if self.onboard is not None:
-            add_onboard_results(result, self.onboard, self.scenario)
+            add_onboard_results(result, self.onboard, self.scenario, groups)
+            result.summary.out_of_distribution = check_scenario(self.scenario)[1] or None
+        loop_s = result.summary.wall_time_s or 0.0
+        result.summary.wall_s = WallBlock(startup_s=round(self._startup_s, 6), loop_s=loop_s,
+                                          end_s=round(time.perf_counter() - ended, 6))
         return result
 
 
-def simulate(scenario: Scenario, progress: ProgressFn | None = None) -> RunResult:
-    """Run ``scenario`` and return its :class:`RunResult` (write it with ``result.write(dir)``)."""
-    return Simulation(scenario).run(progress)
+def simulate(
+    scenario: Scenario, progress: ProgressFn | None = None, out_dir: str | Path | None = None, stream: bool | None = None
+) -> RunResult:
+    """Run ``scenario`` and return its :class:`RunResult` (write it with ``result.write(dir)``). With
+    ``out_dir`` (the directory it will be written to), a large run streams its rows there as it goes
+    (``stream``: True or False to choose; None: when they would exceed ``stream.AUTO_STREAM_BYTES``)."""
+    return Simulation(scenario, out_dir, stream).run(progress)
 
 
 __all__ = ["Simulation", "simulate"]

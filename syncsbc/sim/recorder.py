@@ -41,6 +41,9 @@ class Recorder:
         # Every batch of ToF reads as (robots, times_s, tof_m) copies; split per robot in result().
         self._tof_batches: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self.segments: list[Segment] = []
+        #: Where robot rows and ToF reads go instead of these buffers (``robots(block)``, ``tof(robots,
+        #: times, d)``; a run-directory stream, see syncsbc.pipeline.stream), or None to keep them here.
+        self.sink = None
 
     # ------------------------------------------------------------------ due checks (tick granularity)
 
@@ -65,10 +68,16 @@ class Recorder:
         block[:, 6] = w
         block[:, 7] = tof
         block[:, 8] = detected
-        self._robot_blocks.append(block)
+        if self.sink is not None:
+            self.sink.robots(block)
+        else:
+            self._robot_blocks.append(block)
 
     def tof(self, robots: np.ndarray, times: np.ndarray, d: np.ndarray) -> None:
-        self._tof_batches.append((robots.copy(), times.copy(), d.copy()))
+        if self.sink is not None:
+            self.sink.tof(robots, times, d)
+        else:
+            self._tof_batches.append((robots.copy(), times.copy(), d.copy()))
 
     def _tof_streams(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """Per robot, (times_s, tof_m) of its reads in the order they were recorded."""

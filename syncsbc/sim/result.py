@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import shutil
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -42,6 +43,9 @@ class RunResult:
     segments: list[Segment]
     #: More files of the run directory: name -> bytes, or a function that writes that path.
     extra_files: dict[str, bytes | Callable[[Path], object]] = field(default_factory=dict)
+    #: Files the run already wrote while it went (name -> path; syncsbc.pipeline.stream): their rows are
+    #: not held in ``robots``/``tof`` (left empty), and ``write`` copies them unless they are already there.
+    streamed: dict[str, Path] = field(default_factory=dict)
 
     @property
     def t_gt_s(self) -> float | None:
@@ -56,13 +60,14 @@ class RunResult:
         """The run's tables as pandas DataFrames without writing files (``metrics``, ``robots``, ``messages``,
         ``beliefs``; see :class:`syncsbc.report.frames.Frames`): the columns of the files, numbers at full
         precision (the files round them to their printed digits)."""
-        from ..core.frames import array_frame
+        from ..core.frames import array_frame, read_frame
 
         frames = getattr(self, "_frames", None)
         if frames is None:
             frames = self._frames = _Frames({
                 "metrics": lambda: array_frame(METRICS_COLUMNS, self.metrics),
-                "robots": lambda: array_frame(ROBOTS_COLUMNS, self.robots),
+                "robots": lambda: (read_frame(self.streamed["robots.csv"]) if "robots.csv" in self.streamed
+                                   else array_frame(ROBOTS_COLUMNS, self.robots)),
                 "messages": lambda: self._extra_frame("messages.csv"),
                 "beliefs": lambda: self._extra_frame("beliefs.csv"),
             })
@@ -94,8 +99,9 @@ class RunResult:
         out.mkdir(parents=True, exist_ok=True)
         (out / "scenario.yaml").write_text(dump_scenario(self.scenario), encoding="utf-8")
         (out / "metrics.csv").write_text(_csv(METRICS_COLUMNS, self.metrics, _METRIC_FMT), encoding="utf-8")
-        (out / "robots.csv").write_text(_csv(ROBOTS_COLUMNS, self.robots, _ROBOT_FMT), encoding="utf-8")
-        if self.scenario.output.tof_stream:
+        if not self._place_streamed(out, "robots.csv"):
+            (out / "robots.csv").write_text(_csv(ROBOTS_COLUMNS, self.robots, _ROBOT_FMT), encoding="utf-8")
+        if self.scenario.output.tof_stream and not self._place_streamed(out, "tof.npz"):
             arrays = {}
             for i, (t, d) in enumerate(self.tof):
                 arrays[f"time_s_{i}"] = t
@@ -108,6 +114,15 @@ class RunResult:
                 (out / name).write_bytes(data)
         (out / "summary.json").write_text(self.summary.dumps(), encoding="utf-8")
         return out
+
+    def _place_streamed(self, out: Path, name: str) -> bool:
+        """Whether ``name`` was streamed (then it is copied to ``out`` unless it is there already)."""
+        src = self.streamed.get(name)
+        if src is None:
+            return False
+        if Path(src).resolve() != (out / name).resolve():
+            shutil.copyfile(src, out / name)
+        return True
 
 
 class _Frames:
@@ -126,6 +141,7 @@ class _Frames:
 
 _METRIC_FMT = ["%.4f"] + ["%.6g"] * len(METRIC_NAMES) + ["%d"]
 _ROBOT_FMT = ["%.4f", "%d", "%.5f", "%.5f", "%.5f", "%.5f", "%.5f", "%.4f", "%d"]
+ROBOTS_FMT = tuple(_ROBOT_FMT)  #: printf formats of robots.csv's columns
 
 
 def _csv(columns, rows: np.ndarray, fmt) -> str:

@@ -1,0 +1,121 @@
+"""Rows streamed to the run directory: the same files as a run held in memory, and memory that stays flat.
+
+``syncsbc run --stream`` writes robots.csv, tof.npz and messages.csv while the run goes, in chunks (set
+small here so that a short run crosses many chunk boundaries); every file of its run directory must
+fingerprint as the in-memory run's (``--no-stream``). Boundedness is checked on allocations, not time:
+feeding a stream ten times more rows must not raise its traced peak, and a journal's compacted columns
+cost a few dozen bytes per message.
+"""
+
+from __future__ import annotations
+
+import sys
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+from typer.testing import CliRunner
+
+from syncsbc.cli import app
+from syncsbc.net import journal as journal_module
+from syncsbc.net.journal import MessageJournal
+from syncsbc.pipeline import stream as stream_module
+from syncsbc.pipeline.stream import RunStream, should_stream
+from syncsbc.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "fixtures"))
+from rundir_identity import fingerprint_file  # noqa: E402
+
+SCENARIO = ROOT / "scenarios" / "examples" / "esb-oracle-aggregation.yaml"
+
+
+def fingerprints(run_dir: Path) -> dict[str, str]:
+    return {p.name: fingerprint_file(p) for p in sorted(run_dir.iterdir())}
+
+
+def test_streamed_run_directory_is_the_in_memory_one(tmp_path, monkeypatch):
+    monkeypatch.setattr(stream_module, "CHUNK_ROWS", 40)
+    monkeypatch.setattr(stream_module, "CHUNK_READS", 150)
+    monkeypatch.setattr(journal_module, "CHUNK_ENTRIES", 7)
+    runner = CliRunner()
+    dirs = {}
+    for mode in ("--stream", "--no-stream"):
+        out = tmp_path / mode.strip("-")
+        res = runner.invoke(app, ["run", str(SCENARIO), "--set", "duration_s=3", mode, "-q", "-o", str(out)])
+        assert res.exit_code == 0, res.output
+        dirs[mode] = out
+    streamed, held = fingerprints(dirs["--stream"]), fingerprints(dirs["--no-stream"])
+    assert sorted(streamed) == sorted(held)  # no spool or other file left behind
+    assert streamed == held
+    assert len((dirs["--stream"] / "robots.csv").read_text().splitlines()) > 2 * 40
+
+
+def test_streamed_result_writes_elsewhere_and_reads_its_rows_back(tmp_path):
+    from syncsbc.pipeline.simulation import simulate
+
+    sc = load_scenario(SCENARIO, overrides=["duration_s=2"])
+    result = simulate(sc, out_dir=tmp_path / "a", stream=True)
+    assert len(result.robots) == 0 and set(result.streamed) == {"robots.csv", "tof.npz"}
+    result.write(tmp_path / "a")
+    result.write(tmp_path / "b")
+    assert fingerprints(tmp_path / "a") == fingerprints(tmp_path / "b")
+    assert len(result.frames.robots) == len((tmp_path / "a" / "robots.csv").read_text().splitlines()) - 1
+
+
+def test_streaming_is_the_default_only_for_runs_with_large_rows():
+    small = load_scenario(SCENARIO, overrides=["duration_s=60"])
+    large = load_scenario(ROOT / "scenarios" / "examples" / "robots-1000.yaml", overrides=["duration_s=520"])
+    assert not should_stream(small) and should_stream(large)
+    assert should_stream(small, True) and not should_stream(large, False)
+
+
+def feed(stream: RunStream, samples: int, n: int) -> None:
+    rng = np.random.default_rng(0)
+    for k in range(samples):
+        block = np.zeros((n, 9))
+        block[:, 0], block[:, 1], block[:, 2:4] = k * 0.1, np.arange(n), rng.uniform(0, 2, (n, 2))
+        stream.robots(block)
+        robots = np.arange(n)
+        stream.tof(robots, np.full(n, k * 0.1), rng.uniform(0, 0.2, n))
+
+
+def traced_peak(samples: int, out: Path, n: int = 40) -> int:
+    stream = RunStream(out, n, tof=True, radius_m=None)
+    tracemalloc.start()
+    try:
+        feed(stream, samples, n)
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+        stream.close()
+
+
+def test_a_stream_holds_no_more_rows_for_a_longer_run(tmp_path, monkeypatch):
+    monkeypatch.setattr(stream_module, "CHUNK_ROWS", 400)
+    monkeypatch.setattr(stream_module, "CHUNK_READS", 400)
+    short, long = traced_peak(100, tmp_path / "short"), traced_peak(1000, tmp_path / "long")
+    held = 1000 * 40 * (9 + 3) * 8  # what the longer run's rows and reads take in memory
+    assert long - short < held / 20
+    with np.load(tmp_path / "long" / "tof.npz") as z:
+        assert len(z["time_s_3"]) == 1000 and np.all(np.diff(z["time_s_3"]) > 0)
+    assert len((tmp_path / "long" / "robots.csv").read_text().splitlines()) == 1 + 1000 * 40
+
+
+def test_a_compacted_journal_costs_a_few_dozen_bytes_per_message(tmp_path, monkeypatch):
+    monkeypatch.setattr(journal_module, "CHUNK_ENTRIES", 1000)
+
+    def held(messages: int) -> int:
+        journal = MessageJournal(stream=tmp_path / f"m{messages}.csv")
+        tracemalloc.start()
+        try:
+            for k in range(messages):
+                mid = journal.send(k * 0.01, k % 50, "vote", 24)
+                journal.record(k * 0.01 + 0.005, 1, mid, (k % 7, k % 11 + 7, k % 13 + 18))
+            return tracemalloc.get_traced_memory()[0]
+        finally:
+            tracemalloc.stop()
+            journal.close()
+
+    per_message = (held(20_000) - held(2_000)) / 18_000
+    assert per_message < 120  # as (t, code, mid, receivers, dup) tuples it is about 400
