@@ -2,15 +2,17 @@
 
 One tick = ``World.set_commands`` + ``World.step`` (50 Hz physics) + ``TofSensor.read`` for the robots whose
 22 Hz sample falls due in that tick, with binary-controller commands computed from the readings. Cases:
-8, 100 and 1000 robots driving a dispersal controller in an arena that keeps the 8-robot area per robot,
-and 100 robots jammed into one point (an aggregation pile-up, measured once the pile has formed).
+8, 100, 1000 and 10,000 robots driving a dispersal controller in an arena that keeps the 8-robot area per
+robot, and 100 robots jammed into one point (an aggregation pile-up, measured once the pile has formed).
+The sensors use the default (compiled) backend.
 
 Every figure is the median of repeated runs; the CPU-time real-time factor beside the wall-clock one
 shows what the code costs when other processes share the cores. Baselines measured in the same run, on
 the same world:
 the bare ``pymunk.Space.step`` (``x bare step``: how much a full tick costs over pymunk alone) and the same
-tick with the pymunk segment-query sensor backend (``x pymunk sensor``: > 1 means the numpy backend is
-faster).
+tick with the numpy and the pymunk segment-query sensor backends (``x numpy sensor``, ``x pymunk sensor``:
+> 1 means the default backend is faster; not measured at 10,000 robots, where they take seconds). Each
+case with a target says whether it is met, or by how much the real-time factor falls short of it.
 
     python benchmarks/bench_world.py [--quick] [--json PATH] [--sensor-paths]
 
@@ -109,20 +111,26 @@ def time_bare(world: World, ticks: int) -> float:
 
 def run_case(name: str, n: int, mode: str, sim_s: float, repeats: int, warmup_s: float) -> dict:
     world, cfg, streams = build(n)
-    numpy_driver = Driver(world, sensor_for(world, cfg, streams, "numpy"), mode)
-    pymunk_driver = Driver(world, sensor_for(world, cfg, streams, "pymunk"), mode)
+    driver = Driver(world, sensor_for(world, cfg, streams, "compiled"), mode)
+    others = {} if n > BASELINE_MAX_ROBOTS else {
+        b: Driver(world, sensor_for(world, cfg, streams, b), mode) for b in ("numpy", "pymunk")
+    }
     for _ in range(int(warmup_s * PHYSICS_HZ)):
-        numpy_driver.tick()
-    pymunk_driver.t_s, pymunk_driver.next_s = numpy_driver.t_s, numpy_driver.next_s.copy()
+        driver.tick()
+    for other in others.values():
+        other.t_s, other.next_s = driver.t_s, driver.next_s.copy()
     ticks = max(5, int(sim_s * PHYSICS_HZ))
-    tick_s, cpu_s, bare_s, pym_s = [], [], [], []
-    for _ in range(repeats):  # interleaved so that load from other processes hits all three alike
-        wall, cpu = time_ticks(numpy_driver, ticks)
+    tick_s, cpu_s, bare_s = [], [], []
+    other_s: dict[str, list[float]] = {b: [] for b in others}
+    for _ in range(repeats):  # interleaved so that load from other processes hits them all alike
+        wall, cpu = time_ticks(driver, ticks)
         tick_s.append(wall)
         cpu_s.append(cpu)
         bare_s.append(time_bare(world, ticks))
-        pym_s.append(time_ticks(pymunk_driver, max(5, ticks // 4))[0])
-    tick, cpu, bare, pym = (statistics.median(x) for x in (tick_s, cpu_s, bare_s, pym_s))
+        for b, other in others.items():
+            other_s[b].append(time_ticks(other, max(5, ticks // 4))[0])
+    tick, cpu, bare = (statistics.median(x) for x in (tick_s, cpu_s, bare_s))
+    npy, pym = (statistics.median(other_s[b]) if b in other_s else math.nan for b in ("numpy", "pymunk"))
     return {
         "case": name,
         "robots": n,
@@ -132,9 +140,11 @@ def run_case(name: str, n: int, mode: str, sim_s: float, repeats: int, warmup_s:
         "cpu_real_time_factor": world.dt_s / cpu,
         "bare_step_us": bare * 1e6,
         "x_bare_step": tick / bare,
+        "numpy_sensor_tick_us": npy * 1e6,
+        "x_numpy_sensor": npy / tick,
         "pymunk_sensor_tick_us": pym * 1e6,
         "x_pymunk_sensor": pym / tick,
-        "reads_per_tick": numpy_driver.reads / max(1, numpy_driver.t_s * PHYSICS_HZ),
+        "reads_per_tick": driver.reads / max(1, driver.t_s * PHYSICS_HZ),
         "repeats": repeats,
         "ticks_per_repeat": ticks,
     }
@@ -144,10 +154,13 @@ CASES = [  # name, robots, mode, simulated seconds per repeat (full, quick), war
     ("8 robots", 8, "drive", (20.0, 4.0), 2.0),
     ("100 robots", 100, "drive", (10.0, 2.0), 2.0),
     ("1000 robots", 1000, "drive", (2.0, 0.4), 1.0),
+    ("10000 robots", 10000, "drive", (1.0, 0.2), 0.2),
     ("100-robot pile-up", 100, "pileup", (10.0, 2.0), 30.0),
 ]
-#: Real-time factors to reach on a 2-core machine, leaving the kernel room for its own work.
-TARGETS = {"8 robots": 200.0, "100 robots": 50.0, "1000 robots": 1.0}
+#: Real-time factors (physics + sensing) to reach on a 2-core machine, leaving the kernel room for its own work.
+TARGETS = {"8 robots": 400.0, "100 robots": 100.0, "1000 robots": 25.0, "10000 robots": 1.0}
+#: Above this many robots the numpy and pymunk sensor backends are not timed (seconds per tick).
+BASELINE_MAX_ROBOTS = 1000
 
 
 #: Module constants (DENSE_MAX_PAIRS, KDTREE_MIN_ROBOTS) forcing each numpy sensor path.
@@ -158,7 +171,7 @@ PATH_CASES = [
 
 
 def sensor_paths(quick: bool) -> list[dict]:
-    """Microseconds per read of 44 % of the robots, for each numpy path and the pymunk backend.
+    """Microseconds per read of 44 % of the robots, for the compiled backend, each numpy path and pymunk.
 
     Lowest of interleaved repeats (the least disturbed by other processes); the dense and cone paths
     are skipped above 300 robots, where they grow quadratically.
@@ -172,18 +185,20 @@ def sensor_paths(quick: bool) -> list[dict]:
             for _ in range(int((30.0 if mode == "pileup" else 2.0) * PHYSICS_HZ)):
                 driver.tick()
             idx = np.arange(max(1, round(n * SENSOR_HZ / PHYSICS_HZ)))
-            names = [p for p in SENSOR_PATHS if n <= 300 or p == "cKDTree"] + ["pymunk"]
+            names = ["compiled"] + [p for p in SENSOR_PATHS if n <= 300 or p == "cKDTree"] + ["pymunk"]
             best = dict.fromkeys(names, math.inf)
             number = max(3, (200 if quick else 1000) // n)
             for _ in range(3 if quick else 7):
                 for name in names:
-                    if name == "pymunk":
-                        sensor = sensor_for(world, cfg, streams, "pymunk")
+                    if name in ("pymunk", "compiled"):
+                        sensor = sensor_for(world, cfg, streams, name)
                     else:
                         sensors_mod.DENSE_MAX_PAIRS, sensors_mod.KDTREE_MIN_ROBOTS = SENSOR_PATHS[name]
                         sensor = sensor_for(world, cfg, streams, "numpy")
                     # The geometry itself: true_distances would serve repeats from its per-tick cache.
-                    geometry = sensor._pymunk_distances if name == "pymunk" else sensor._numpy_distances
+                    geometry = {"pymunk": sensor._pymunk_distances, "compiled": sensor._compiled_distances}.get(
+                        name, sensor._numpy_distances
+                    )
                     t0 = time.perf_counter()
                     for _ in range(number):
                         geometry(idx)
@@ -198,6 +213,17 @@ def _fmt(target: float | None) -> str:
     return "-" if target is None else f"{target:.0f}"
 
 
+def verdict(rtf: float, target: float | None) -> str:
+    """'met', or how far the real-time factor falls short of the target (a percentage of the target)."""
+    if target is None:
+        return "-"
+    return "met" if rtf >= target else f"short {100 * (1 - rtf / target):.0f}%"
+
+
+def _x(value: float) -> str:
+    return f"{value:.2f}" if math.isfinite(value) else "-"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="shorter runs, 3 repeats (a smoke test)")
@@ -208,30 +234,34 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)
     repeats = args.repeats or (3 if args.quick else 5)
+    load_start = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     rows = []
     for name, n, mode, (full_s, quick_s), warm in CASES:
         rows.append(run_case(name, n, mode, quick_s if args.quick else full_s, repeats, warm))
         rows[-1]["target_rtf"] = TARGETS.get(name)
+        rows[-1]["verdict"] = verdict(rows[-1]["real_time_factor"], TARGETS.get(name))
     head = (
-        f"{'case':<20}{'ticks/s':>10}{'x real time':>13}{'(CPU)':>8}{'target':>8}{'tick us':>10}"
-        f"{'bare step us':>14}{'x bare step':>13}{'x pymunk sensor':>17}"
+        f"{'case':<20}{'ticks/s':>10}{'x real time':>13}{'(CPU)':>8}{'target':>8}{'':>11}{'tick us':>10}"
+        f"{'bare step us':>14}{'x bare step':>13}{'x numpy sensor':>16}{'x pymunk sensor':>17}"
     )
     print(head)
     print("-" * len(head))
     for r in rows:
         print(
             f"{r['case']:<20}{r['ticks_per_s']:>10.0f}{r['real_time_factor']:>13.1f}"
-            f"{r['cpu_real_time_factor']:>8.1f}{_fmt(r['target_rtf']):>8}"
-            f"{r['tick_us']:>10.0f}{r['bare_step_us']:>14.1f}{r['x_bare_step']:>13.1f}{r['x_pymunk_sensor']:>17.2f}"
+            f"{r['cpu_real_time_factor']:>8.1f}{_fmt(r['target_rtf']):>8}{r['verdict']:>11}"
+            f"{r['tick_us']:>10.0f}{r['bare_step_us']:>14.1f}{r['x_bare_step']:>13.1f}"
+            f"{_x(r['x_numpy_sensor']):>16}{_x(r['x_pymunk_sensor']):>17}"
         )
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(
         f"median of {repeats} runs; 50 Hz physics, 22 Hz sensing; (CPU) = simulated s per CPU s of this process; "
-        f"python {platform.python_version()}, {platform.machine()}, {os.cpu_count()} CPUs, load {load:.1f} at end"
+        f"python {platform.python_version()}, {platform.machine()}, {os.cpu_count()} CPUs, "
+        f"load {load_start:.1f} at start, {load:.1f} at end"
     )
     paths = sensor_paths(args.quick) if args.sensor_paths else []
     if paths:
-        names = list(SENSOR_PATHS) + ["pymunk"]
+        names = ["compiled"] + list(SENSOR_PATHS) + ["pymunk"]
         print()
         print(f"{'sensor read, us':<22}" + "".join(f"{n:>10}" for n in names))
         for p in paths:
@@ -245,6 +275,7 @@ def main(argv: list[str] | None = None) -> int:
             "machine": platform.machine(),
             "cpus": os.cpu_count(),
             "load_avg_1min": load,
+            "load_avg_1min_start": load_start,
             "quick": args.quick,
             "repeats": repeats,
         }

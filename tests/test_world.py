@@ -345,7 +345,9 @@ def test_compiled_transfers_match_numpy_arithmetic():
     state, head = np.zeros((angles.size, 6)), np.zeros((angles.size, 2))
     flat = np.zeros((angles.size, 6))
     flat[:, 0] = angles
-    world_compiled.read_state(flat, np.arange(angles.size), np.arange(6), state, head)
+    ids = np.arange(angles.size, dtype=np.uintp)
+    assert world_compiled.read_state(ids, ids, flat, np.arange(angles.size), np.arange(6), state, head)
+    assert not world_compiled.read_state(ids, ids[::-1].copy(), flat, np.arange(6), np.arange(6), state, head)
     np.testing.assert_array_equal(head[:, 0], np.cos(angles))
     np.testing.assert_array_equal(head[:, 1], np.sin(angles))
     limits = (0.2, 3.0, 0.05)

@@ -202,7 +202,8 @@ class World:
             raise RuntimeError(f"unexpected pymunk batch layout {self._set_cols}")
         self._buf = _batch.Buffer()
         self._set_buf = _batch.Buffer()
-        self._ids = np.zeros(0, dtype=np.uintp)  # body ids the record rows are mapped for
+        self._ids = np.zeros(0, dtype=np.uintp)  # body ids the record rows are mapped for (none yet)
+        self._rows_body = np.zeros(0, dtype=np.intp)
 
     def _map_rows(self, ids: np.ndarray) -> None:
         """Rows of the batch records holding each robot body and each control body (by body id)."""
@@ -285,13 +286,13 @@ class World:
             buf.clear()
             _batch.get_space_bodies(self.space, self._fields_get, buf)
             ids = np.frombuffer(buf.int_buf(), dtype=np.uintp)
-            if not world_compiled.same_ids(ids, self._ids):
-                self._ids = ids.copy()
-                self._map_rows(self._ids)
             flat = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, self._get_stride)
             state = np.empty((self.n, 6))  # a new array each step: readers may keep the last one
             hvec = np.empty((self.n, 2))
-            world_compiled.read_state(flat, self._rows_body, self._get_cols_arr, state, hvec)
+            if not world_compiled.read_state(ids, self._ids, flat, self._rows_body, self._get_cols_arr, state, hvec):
+                self._ids = ids.copy()  # bodies were added or removed: map the rows again
+                self._map_rows(self._ids)
+                world_compiled.read_state(ids, self._ids, flat, self._rows_body, self._get_cols_arr, state, hvec)
             if self._rows_other.size:
                 self._other_vel = flat[self._rows_other][:, self._get_cols][:, 3:6]
         else:

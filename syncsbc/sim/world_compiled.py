@@ -37,25 +37,24 @@ def write_commands(rec, rows_ctrl, rows_body, col, state, v, w, lead_s):
 
 
 @njit(cache=True, nogil=True)
-def read_state(flat, rows_body, cols, state, head):
+def read_state(ids, known, flat, rows_body, cols, state, head):
     """Robot i's (angle, x, y, vx, vy, omega) from record ``rows_body[i]`` of the get records ``flat``
-    (columns ``cols``) into ``state[i]``, and its unit heading (cos, sin of the angle) into ``head[i]``."""
+    (columns ``cols``) into ``state[i]``, and its unit heading (cos, sin of the angle) into ``head[i]``.
+
+    Returns False, reading nothing, unless the records' body ``ids`` are the ``known`` ones the rows were
+    mapped for (in the same order): someone added or removed a body, and the rows must be mapped again.
+    """
+    if ids.size != known.size:
+        return False
+    for k in range(ids.size):
+        if ids[k] != known[k]:
+            return False
     for i in range(rows_body.size):
         r = rows_body[i]
         for c in range(6):
             state[i, c] = flat[r, cols[c]]
         head[i, 0] = math.cos(state[i, 0])
         head[i, 1] = math.sin(state[i, 0])
-
-
-@njit(cache=True, nogil=True)
-def same_ids(ids, known):
-    """Whether the body ids of this read are those the record rows were mapped for (same order)."""
-    if ids.size != known.size:
-        return False
-    for k in range(ids.size):
-        if ids[k] != known[k]:
-            return False
     return True
 
 
