@@ -282,6 +282,20 @@ class GroupsBlock(_Block):
     split_fraction: float | None = None  #: fraction of samples with more than one group
 
 
+# ---- wall time --------------------------------------------------------------------------------------
+
+@dataclass
+class WallBlock(_Block):
+    """Where the run's wall time went, s (the machine's, not deterministic; left out of byte-identity
+    fingerprints like ``wall_time_s``)."""
+
+    REQUIRED = ("startup_s", "loop_s", "end_s")
+
+    startup_s: float = 0.0  #: building the run: kernel, on-board pipeline, torch import and model load (first use)
+    loop_s: float = 0.0  #: the simulation loop (= wall_time_s)
+    end_s: float = 0.0  #: after the loop: streamed files closed, the on-board part's files and summary blocks
+
+
 # ---- the file ---------------------------------------------------------------------------------------
 
 @dataclass
@@ -308,6 +322,9 @@ class Summary(_Block):
     sync: SyncBlock | None = _omit()
     groups: GroupsBlock | None = _omit()
     robot_faults: list[RobotFault] | None = _omit()
+    #: conditions outside the classifier's training ranges (syncsbc.learn.card), when there are any
+    out_of_distribution: list[str] | None = _omit()
+    wall_s: WallBlock | None = _omit()
 
     def sync_segments(self) -> list[SyncSegment]:
         """Every segment's sync block (the top-level one when a file lists none); [] without a sync block."""
@@ -376,7 +393,7 @@ def load(cls: type[B], data: Any, source: str | None = None) -> B:
 
 
 _CLASSES = (Summary, SegmentBlock, Switch, RobotFault, Duplicates, Bytes, Rates, Latency, MessageStats,
-            MessagesBlock, AuthorsSync, SyncSegment, SyncBlock, GroupsBlock)
+            MessagesBlock, AuthorsSync, SyncSegment, SyncBlock, GroupsBlock, WallBlock)
 
 
 def json_schema() -> dict[str, Any]:
