@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import time
 
@@ -78,6 +79,7 @@ def main() -> None:
     ap.add_argument("--json", help="write results here")
     args = ap.parse_args()
     repeats = 2 if args.quick else args.repeats
+    load_start = os.getloadavg()[0]
     rows = []
     print(f"{'case':34} {'RTF wall':>9} {'RTF cpu':>9} {'world RTF':>10} {'x world':>8}")
     for label, n, ctrl, dur in CASES:
@@ -94,9 +96,11 @@ def main() -> None:
         }
         rows.append(row)
         print(f"{label:34} {row['rtf_wall']:9.1f} {row['rtf_cpu']:9.1f} {row['world_rtf_wall']:10.1f} {row['kernel_over_world']:8.2f}")
+    load_end = os.getloadavg()[0]
+    print(f"medians of {repeats} runs; {os.cpu_count()} CPUs, load {load_start:.1f} at start, {load_end:.1f} at end")
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=2)
+            json.dump({"load_avg_1min_start": load_start, "load_avg_1min_end": load_end, "results": rows}, fh, indent=2)
 
 
 if __name__ == "__main__":
