@@ -24,6 +24,10 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 
 
+_NONE = np.zeros(0, dtype=np.int64)
+_NONE.setflags(write=False)
+
+
 class WindowModel(Protocol):
     """Anything that turns windows into class probabilities (a :class:`~.inference.Classifier` or the oracle)."""
 
@@ -87,29 +91,41 @@ class WindowClassifier:
         """
         r = np.asarray(robots, dtype=np.int64).reshape(-1)
         x = np.asarray(samples_m, dtype=np.float32).reshape(-1)
-        ts = np.full(len(r), np.nan) if times_s is None else np.asarray(times_s, dtype=np.float64).reshape(-1)
-        t = np.full(len(r), -1, dtype=np.int64) if truth is None else np.asarray(truth, dtype=np.int64).reshape(-1)
-        if not len(r) == len(x) == len(ts) == len(t):
+        n = len(r)
+        if not (len(x) == n and (times_s is None or np.size(times_s) == n) and (truth is None or np.size(truth) == n)):
             raise ValueError("one sample, time and truth per robot id")
-        if len(r) and (r.min() < 0 or r.max() >= self.n_robots):
+        if n == 0:
+            return _NONE
+        increasing = n == 1 or bool((r[1:] > r[:-1]).all())  # the kernel's batches: distinct, in id order
+        lo, hi = (r[0], r[-1]) if increasing else (r.min(), r.max())
+        if lo < 0 or hi >= self.n_robots:
             raise IndexError(f"robot ids must be in [0, {self.n_robots})")
-        if len(np.unique(r)) == len(r):
-            return self._push_distinct(r, x, ts, t)
-        due = [self._push_distinct(r[j:j + 1], x[j:j + 1], ts[j:j + 1], t[j:j + 1]) for j in range(len(r))]
+        if increasing or len(np.unique(r)) == n:
+            return self._push_distinct(r, x, times_s, truth)
+        ts = np.full(n, np.nan) if times_s is None else np.asarray(times_s, dtype=np.float64).reshape(-1)
+        t = np.full(n, -1, dtype=np.int64) if truth is None else np.asarray(truth, dtype=np.int64).reshape(-1)
+        due = [self._push_distinct(r[j:j + 1], x[j:j + 1], ts[j:j + 1], t[j:j + 1]) for j in range(n)]
         return np.concatenate(due)
 
-    def _push_distinct(self, r: np.ndarray, x: np.ndarray, ts: np.ndarray, t: np.ndarray) -> np.ndarray:
-        self._buf[r, self._count[r] % self.window] = x
-        self._count[r] += 1
+    def _push_distinct(self, r: np.ndarray, x: np.ndarray, times_s, truth) -> np.ndarray:
         c = self._count[r]
-        due = (c >= self.window) & ((c - self.window) % self.stride == 0)
+        self._buf[r, c % self.window] = x
+        c += 1
+        self._count[r] = c
+        due = c >= self.window
         if not due.any():
-            return np.zeros(0, dtype=np.int64)
+            return _NONE
+        due &= (c - self.window) % self.stride == 0
+        if not due.any():
+            return _NONE
         dr = r[due]
         self._due_robots.append(dr)
         self._due_items.append(self._capture(dr))
-        self._due_truth.append(t[due])
-        self._due_times.append(ts[due])
+        k = len(dr)
+        self._due_truth.append(np.full(k, -1, np.int64) if truth is None
+                               else np.asarray(truth, dtype=np.int64).reshape(-1)[due])
+        self._due_times.append(np.full(k, np.nan) if times_s is None
+                               else np.asarray(times_s, dtype=np.float64).reshape(-1)[due])
         return dr
 
     def _window_samples(self, robots: np.ndarray, first: int, n: int) -> np.ndarray:
