@@ -58,6 +58,7 @@ class Supervisor:
     procs: list = field(default_factory=list)  #: every process started (stopped and reaped at the end)
     standby: dict = field(default_factory=dict)  #: (robot, restart number) -> a loaded process waiting to go
     t0: float = 0.0
+    startup_s: float | None = None  #: real seconds from the first spawn until every process was ready
 
     # ------------------------------------------------------------------ processes
 
@@ -114,6 +115,7 @@ class Supervisor:
         """Start every robot (and, loaded ahead, the processes that will restart crashed ones), carry out
         the crash schedule, stop at the end; RunFailure if a robot failed."""
         try:
+            spawned = time.monotonic()
             first = [self._spawn(p, s) for p, s in zip(self.plans, self.socks)]
             self.children = {c.robot: c for c in first}
             restarts: dict[int, int] = {}
@@ -123,6 +125,7 @@ class Supervisor:
                     plan = replace(self.plans[ev.robot], incarnation=k, keep_state=ev.keep_state)
                     self.standby[(ev.robot, k)] = self._spawn(plan)
             self._await_ready(first + list(self.standby.values()))
+            self.startup_s = time.monotonic() - spawned
             for s in self.socks:
                 s.close()  # the children hold them now; a restarted robot binds its port afresh
             self.t0 = time.monotonic() + 0.2
@@ -196,5 +199,5 @@ class Supervisor:
 
     def report(self) -> dict:
         """What live.json records of the processes."""
-        return {"pids": self.pids, "faults": [list(f) for f in self.faults]}
+        return {"pids": self.pids, "faults": [list(f) for f in self.faults], "startup_s": self.startup_s}
 
