@@ -34,6 +34,8 @@ def write_live_run(out_dir: str | Path, scenario: Scenario, recording: Recording
     summary.wall_time_s = float(wall_s)
     summary.real_time_factor = float(scenario.duration_s / wall_s) if wall_s > 0 else None
     summary.robot_faults = None
+    if getattr(summary, "wall_s", None) is not None:
+        summary.wall_s = None  # the recording's wall-time breakdown is the simulator's; live.json times the live run
     segments = [Segment(s.behavior, s.controller, s.step, s.start_s, s.end_s, s.t_gt_s) for s in summary.segments]
     metrics = np.loadtxt(recording.path / "metrics.csv", delimiter=",", skiprows=1, ndmin=2)
     result = RunResult(scenario=scenario, summary=summary, metrics=metrics, robots=recording.robots, tof=[],
