@@ -239,8 +239,8 @@ def test_named_shipped_bands_load_and_cover_the_three_behaviors():
     assert {"robots-5", "robots-16", "robots-100", "robots-1000"} <= set(SHIPPED_BANDS)
     for name in SHIPPED_BANDS:
         b = load_bands(f"builtin:{name}")
-        # 1000 robots were fitted on dispersal only (docs/metrics.md)
-        want = {"dispersal"} if name == "robots-1000" else {"aggregation", "cyclic_pursuit", "dispersal"}
+        # 1000 and 10,000 robots were fitted on dispersal only (docs/metrics.md)
+        want = {"dispersal"} if name in ("robots-1000", "robots-10000") else {"aggregation", "cyclic_pursuit", "dispersal"}
         assert set(b.behaviors) >= want, name
     # a bigger pile is looser: the 16-robot aggregation band admits more scatter than the 8-robot one
     assert (load_bands("builtin:robots-16")["aggregation"].bands["scatter"].hi

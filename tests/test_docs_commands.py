@@ -88,6 +88,8 @@ SHORTER = [
     Rule(r"runs/scale100/", "one seed, 20 and 30 robots instead of 100 and 1000, runs just past the annotations",
          subs=SEEDS[2:] + ((r"robots\.count=100\b", "robots.count=20"), (r"robots\.count=1000\b", "robots.count=30"),
                        (r"duration_s=400", "duration_s=160"), (r"duration_s=1500", "duration_s=520"))),
+    Rule(r"runs/scale10000/", "one seed, 30 robots instead of 10,000, 10 simulated seconds",
+         subs=SEEDS[1:2] + ((r"robots\.count=10000\b", "robots.count=30"), (r"duration_s=100\b", "duration_s=10"))),
     Rule(r"runs/(examples|size)", "one seed per scenario, 60 simulated seconds (past every annotation)",
          subs=SEEDS + ((r'(syncsbc run "\$f" --seed "\$s")', r"\1 --set duration_s=60"),)),
     Rule(r"duration_s=60", "5 simulated seconds", subs=((r"duration_s=60", "duration_s=5"),)),

@@ -10,7 +10,7 @@ from __future__ import annotations
 BUILTIN = "builtin"
 
 #: The other shipped sets (``builtin:NAME``), sorted by name.
-SHIPPED_BANDS: tuple[str, ...] = ("robots-100", "robots-1000", "robots-16", "robots-5")
+SHIPPED_BANDS: tuple[str, ...] = ("robots-100", "robots-1000", "robots-10000", "robots-16", "robots-5")
 
 #: The files, relative to the ``syncsbc.measure`` package.
 DEFAULT_BANDS_FILE = "default_bands.json"
