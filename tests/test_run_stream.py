@@ -94,12 +94,13 @@ def traced_peak(samples: int, out: Path, n: int = 40) -> int:
 def test_a_stream_holds_no_more_rows_for_a_longer_run(tmp_path, monkeypatch):
     monkeypatch.setattr(stream_module, "CHUNK_ROWS", 400)
     monkeypatch.setattr(stream_module, "CHUNK_READS", 400)
-    short, long = traced_peak(100, tmp_path / "short"), traced_peak(1000, tmp_path / "long")
-    held = 1000 * 40 * (9 + 3) * 8  # what the longer run's rows and reads take in memory
-    assert long - short < held / 20
+    short, long = traced_peak(300, tmp_path / "short"), traced_peak(3000, tmp_path / "long")
+    held = 3000 * 40 * (9 + 3) * 8  # what the longer run's rows and reads take in memory
+    assert long - short < held / 50
     with np.load(tmp_path / "long" / "tof.npz") as z:
-        assert len(z["time_s_3"]) == 1000 and np.all(np.diff(z["time_s_3"]) > 0)
-    assert len((tmp_path / "long" / "robots.csv").read_text().splitlines()) == 1 + 1000 * 40
+        assert len(z["time_s_3"]) == 3000 and np.all(np.diff(z["time_s_3"]) > 0)
+        assert z["tof_m_39"].dtype == float and len(z.files) == 80
+    assert len((tmp_path / "long" / "robots.csv").read_text().splitlines()) == 1 + 3000 * 40
 
 
 def test_a_compacted_journal_costs_a_few_dozen_bytes_per_message(tmp_path, monkeypatch):

@@ -57,7 +57,7 @@ from ..core.message_events import (
 COLUMNS = MESSAGES_COLUMNS  #: the header of messages.csv (declared in syncsbc.core.columns)
 
 #: Sends between two compactions of the pending entries into column chunks.
-CHUNK_ENTRIES = 1 << 14
+CHUNK_ENTRIES = 1 << 11
 
 Row = tuple[float, str, int, str, int, int | None, int, float | None, str | None, int]
 Entry = tuple[float, int, int, tuple[int, ...], bool]  #: (t_s, code, msg_id, receivers, dup); () on sends

@@ -10,7 +10,7 @@ What the summary needs from the robot rows (the communication groups at every sa
 block by block as they arrive.
 
 Held in memory at any time: at most ``CHUNK_ROWS`` robot rows, ``CHUNK_READS`` ToF reads, one robot's
-ToF stream while ``tof.npz`` is written, and per sample one group count.
+ToF stream while ``tof.npz`` is written, per spooled chunk its offset, and per sample one group count.
 
 Streaming is the default for runs whose rows would take more than ``AUTO_STREAM_BYTES`` in memory
 (:func:`should_stream`); ``syncsbc run --stream/--no-stream`` chooses explicitly.
@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import zipfile
+from array import array
 from pathlib import Path
 
 import numpy as np
@@ -30,9 +31,9 @@ from ..scenario import Scenario
 from ..sim.result import ROBOTS_FMT
 
 #: Robot rows buffered before they are written to robots.csv.
-CHUNK_ROWS = 1 << 16
+CHUNK_ROWS = 1 << 13
 #: ToF reads buffered before they are spooled.
-CHUNK_READS = 1 << 20
+CHUNK_READS = 1 << 15
 #: Streaming is the default above this many bytes of rows a run would hold in memory.
 AUTO_STREAM_BYTES = 256 * 2**20
 _SPOOL = ".tof.spool"
@@ -77,8 +78,9 @@ class RunStream:
         self._n_reads = 0
         self._spool_path = self.out / _SPOOL
         self._spool = self._spool_path.open("wb") if self._tof else None
-        # Per spooled chunk: its offset in the spool (bytes) and each robot's first read in it (N + 1).
-        self._chunks: list[tuple[int, np.ndarray]] = []
+        # Offset (bytes) of every spooled chunk: each robot's first read in it (N + 1 int64), then the
+        # chunk's times and distances (float64), sorted by robot.
+        self._chunks = array("q")
         self._offset = 0
         self.closed = False
 
@@ -118,21 +120,24 @@ class RunStream:
         order = np.argsort(robots, kind="stable")  # by robot, keeping each robot's reads in order
         starts = np.zeros(self.n + 1, dtype=np.int64)
         np.cumsum(np.bincount(robots, minlength=self.n), out=starts[1:])
-        self._chunks.append((self._offset, starts))
-        for part in (times[order], d[order]):
-            data = np.ascontiguousarray(part, dtype=float).tobytes()
+        self._chunks.append(self._offset)
+        for part in (starts, times[order].astype(float, copy=False), d[order].astype(float, copy=False)):
+            data = np.ascontiguousarray(part).tobytes()
             self._spool.write(data)
             self._offset += len(data)
 
     def _robot_reads(self, fh, robot: int) -> tuple[np.ndarray, np.ndarray]:
         """One robot's (times_s, tof_m), gathered from every spooled chunk."""
         times, dists = [], []
-        for offset, starts in self._chunks:
-            total = int(starts[-1])
-            a, b = int(starts[robot]), int(starts[robot + 1])
+        head = 8 * (self.n + 1)
+        for offset in self._chunks:
+            fh.seek(offset + 8 * robot)
+            a, b = np.frombuffer(fh.read(16), dtype=np.int64).tolist()
             if a == b:
                 continue
-            for out, base in ((times, offset), (dists, offset + 8 * total)):
+            fh.seek(offset + 8 * self.n)
+            total = int(np.frombuffer(fh.read(8), dtype=np.int64)[0])
+            for out, base in ((times, offset + head), (dists, offset + head + 8 * total)):
                 fh.seek(base + 8 * a)
                 out.append(np.frombuffer(fh.read(8 * (b - a)), dtype=float))
         if not times:
