@@ -19,8 +19,8 @@ and extra arguments), applied before a command runs; every command still runs, o
 simulation, fewer seeds or epochs, or fewer examples. A command that no rule shortens must finish within
 UNSHORTENED_S; when it does not, the failure says to add a rule. The commands actually run are printed
 (``pytest -s`` shows them). A block holding a compound command (a ``for`` loop, ``case``, ...) runs as one
-script, with the substitutions of its rule applied to the whole text. The dataset and training recipes of docs/classifier.md are HEAVY: they run
-only with SYNCSBC_DOCS_SLOW=1.
+script, with the substitutions of its rule applied to the whole text. The dataset and training recipes of docs/classifier.md are HEAVY (marked slow):
+CI runs them too, in SHORTER's form.
 """
 
 from __future__ import annotations
@@ -42,12 +42,9 @@ SCRIPT = re.compile(r"^\s*(for|while|until|if|case)\s", re.M)  # a compound comm
 FENCE = re.compile(r"^```(\w+)[^\n]*\n(.*?)^```", re.M | re.S)
 # (page, block index) -> the block reads what the previous block of the page wrote: run both in one item.
 JOINED = {("docs/classifier.md", 3)}
-# Items that simulate datasets and train models (docs/classifier.md's recipes): even shortened they take
-# minutes of CPU (about 6 and 9 on a loaded 2-core machine), more than the suite can spend, so they are
-# marked slow and run only with SYNCSBC_DOCS_SLOW=1 (in SHORTER's form too).
+# Items that simulate datasets and train models (docs/classifier.md's recipes) are the slowest even shortened
+# (about 2 and 3 CPU-minutes on a loaded 2-core machine): marked slow, and run in CI in SHORTER's form.
 HEAVY = {("docs/classifier.md", 0), ("docs/classifier.md", 2)}
-SLOW_SKIP = pytest.mark.skipif(not os.environ.get("SYNCSBC_DOCS_SLOW"),
-                               reason="dataset and training recipe: minutes of CPU; set SYNCSBC_DOCS_SLOW=1")
 UNSHORTENED_S = 60  # a command without a rule must be this quick (seconds of wall time)
 SHORTENED_S = 300  # limit for a shortened command
 
@@ -195,7 +192,7 @@ def run_one(argv: list[str], shown: str, rule: Rule | None, cwd: Path, env: dict
 
 
 @pytest.mark.parametrize(("page", "blocks"), [
-    pytest.param(p, b, id=f"{p}#{'+'.join(map(str, b))}", marks=[pytest.mark.slow, SLOW_SKIP] if (p, b[0]) in HEAVY else [])
+    pytest.param(p, b, id=f"{p}#{'+'.join(map(str, b))}", marks=[pytest.mark.slow] if (p, b[0]) in HEAVY else [])
     for p, b in items()])
 def test_documented_block_runs(page, blocks, tmp_path):
     cwd, env = scratch(tmp_path, "".join(fenced(page)[k][1] for k in blocks)), environment()
