@@ -78,7 +78,8 @@ def test_a_live_run_directory_reads_like_a_simulated_one(runs):
     from syncsbc import RunDir
 
     live, sim = RunDir(runs / "esi"), RunDir(runs / "esi-sim")
-    assert set(live.summary.to_json()) == set(sim.summary.to_json())
+    keys_live, keys_sim = set(live.summary.to_json()), set(sim.summary.to_json())
+    assert keys_live <= keys_sim and keys_sim - keys_live <= {"wall_s"}  # the simulator's own wall-time breakdown
     header = lambda p: p.read_text().splitlines()[0]  # noqa: E731
     for name in ("messages.csv", "beliefs.csv", "robots.csv", "metrics.csv"):
         assert header(runs / "esi" / name) == header(runs / "esi-sim" / name)
