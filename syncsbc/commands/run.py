@@ -52,7 +52,7 @@ def register(app: typer.Typer) -> None:
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
         force: bool = typer.Option(False, "--force", help="Reuse a non-empty --out: remove the run files it holds first."),
         parquet: bool = typer.Option(False, "--parquet", help="Also write the tables as NAME.parquet (smaller, faster to load as DataFrames)."),
-        stream: bool = typer.Option(None, "--stream/--no-stream", help="Write robots.csv, tof.npz and messages.csv while the run goes, in bounded memory (default: when the rows would exceed 256 MiB)."),
+        stream: bool = typer.Option(None, "--stream/--no-stream", help="Write robots.csv, tof.npz and messages.csv while the run goes, in bounded memory (default: when the rows would exceed 64 MiB)."),
     ) -> None:
         """Simulate a scenario and write scenario.yaml, summary.json, metrics.csv, robots.csv, tof.npz."""
         from ..scenario import load_scenario

@@ -35,7 +35,7 @@ CHUNK_ROWS = 1 << 13
 #: ToF reads buffered before they are spooled.
 CHUNK_READS = 1 << 15
 #: Streaming is the default above this many bytes of rows a run would hold in memory.
-AUTO_STREAM_BYTES = 256 * 2**20
+AUTO_STREAM_BYTES = 64 * 2**20
 _SPOOL = ".tof.spool"
 
 
