@@ -12,12 +12,16 @@ shared machine do not move the ratio much; cache effects of a busy machine remai
 
     python benchmarks/bench_net.py            # all cases, 5 repeats
     python benchmarks/bench_net.py --quick    # short runs, 3 repeats
+
+Each case prints whether it meets the target ratio of 1.0 (issue 16) or by how much it falls short, and
+the run starts by printing the machine's load average.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import tempfile
 import time
@@ -41,6 +45,7 @@ RADIUS_M = 0.8
 LOSS_P = 0.1
 MEAN_LATENCY_S = 0.05
 TICK_S = 0.02
+TARGET = 1.0  #: the ratio every case should reach (issue 16)
 
 
 @dataclass(frozen=True)
@@ -155,6 +160,7 @@ def main() -> None:
     ap.add_argument("--json", default=None, help="also write the results to this JSON file")
     args = ap.parse_args()
     repeats = args.repeats or (3 if args.quick else 5)
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; {repeats} repeats", flush=True)
     results = []
     for case in cases(args.quick):
         bare, med, ratios, summary_times = [], [], [], []
@@ -189,12 +195,13 @@ def main() -> None:
             "summary_s": summary_s,
             "csv_s": csv_s,
         }
+        row["verdict"] = "met" if row["ratio"] >= TARGET else f"short by {TARGET - row['ratio']:.2f}"
         results.append(row)
         print(
             f"{case.name:46s} delivered {row['delivered']:>8d}  bare {row['bare_per_s']:>9.0f}/s  "
             f"medium {row['medium_per_s']:>9.0f}/s  ratio {row['ratio']:.2f} "
             f"[{row['ratio_min']:.2f}-{row['ratio_max']:.2f}]  medium cpu {row['medium_cpu_s']:.2f} s  "
-            f"summary {summary_s:.2f} s  csv {csv_s:.2f} s",
+            f"summary {summary_s:.2f} s  csv {csv_s:.2f} s  target {TARGET:.1f}: {row['verdict']}",
             flush=True,
         )
     if args.json:
