@@ -101,6 +101,29 @@ def test_replay_prints_the_violation_and_its_step(tmp_path):
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
 
 
+def test_an_agreement_counterexample_replays_with_its_boot_offsets(tmp_path):
+    from syncsbc.protocols.authors.esb import AuthorsESB
+
+    report = check_protocol(AuthorsESB, only=["agreement"], agreement_examples=1, horizon_s=30.0, shrink=False)
+    doc = report.results[0].counterexample
+    assert doc["start_s"] == [0.0, 0.25]  # the simplest out-of-phase boots of two robots
+    (tmp_path / "cx.json").write_text(json.dumps(doc))
+    done = subprocess.run([sys.executable, "-m", "syncsbc.testing.replay", "cx.json"], cwd=tmp_path,
+                          capture_output=True, text=True)
+    assert done.returncode == 1, done.stderr
+    assert "FAIL agreement: robots [0, 1] do not end with s = class 0 after 30 s (boots at [0, 0.25] s)" in done.stdout
+    del doc["start_s"]  # a file without boot times boots every robot at 0, where this protocol concludes
+    (tmp_path / "lockstep.json").write_text(json.dumps(doc))
+    done = subprocess.run([sys.executable, "-m", "syncsbc.testing.replay", "lockstep.json"], cwd=tmp_path,
+                          capture_output=True, text=True)
+    assert done.returncode == 0 and "ok: every robot ends believing class 0" in done.stdout, done.stdout + done.stderr
+    doc["start_s"] = [0.0]
+    (tmp_path / "short.json").write_text(json.dumps(doc))
+    bad = subprocess.run([sys.executable, "-m", "syncsbc.testing.replay", "short.json"], cwd=tmp_path,
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "start_s names 1 boot times for 2 robots" in bad.stderr, bad.stderr
+
+
 BOOM = (
     "from syncsbc.protocols.examples.majority import MajorityVote\n"
     "class Boom(MajorityVote):\n"

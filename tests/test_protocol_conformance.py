@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import settings
+from hypothesis import find, given, settings
 
 from syncsbc.protocols import ESB, ESI, PureSH, Protocol, ProtocolView
 from syncsbc.protocols.registry import STACKS
@@ -13,6 +13,7 @@ from syncsbc.protocols.trigger import StateMessage
 from syncsbc.testing.checks import check_protocol
 from syncsbc.testing.machine import protocol_machine
 from syncsbc.testing.replay import build, replay
+from syncsbc.testing.strategies import BOOT_JITTER_S, boot_offsets
 
 M = 3
 
@@ -122,3 +123,35 @@ def test_state_machine(cls):
     machine = protocol_machine(lambda i: cls(i, M), n_robots=3, n_classes=M)
     machine.TestCase.settings = settings(max_examples=8, stateful_step_count=40, deadline=None)
     machine.TestCase("runTest").runTest()
+
+
+@given(boot_offsets(5))
+def test_boot_offsets_stay_within_the_simulators_boot_jitter(start_s):
+    assert len(start_s) == 5 and all(0.0 <= t <= BOOT_JITTER_S for t in start_s)
+
+
+def test_boot_offsets_shrink_to_lockstep_else_to_an_even_spread():
+    assert BOOT_JITTER_S == 0.5  # control.boot_jitter_s's default
+    assert find(boot_offsets(4), lambda t: True) == (0.0,) * 4  # a failure in lockstep is shown in lockstep
+    assert find(boot_offsets(4), lambda t: any(t)) == (0.0, 0.125, 0.25, 0.375)
+    assert find(boot_offsets(4, 0.0), lambda t: True) == (0.0,) * 4
+
+
+class InPhaseOnly(_Simple):
+    """Believes its prediction only when it booted at t = 0: agrees in lockstep, never out of phase."""
+
+    def on_start(self, now):
+        self.in_phase = now == 0.0
+        return []
+
+    def _belief(self, p):
+        return super()._belief(p) if self.in_phase else (False,) * self.n_classes
+
+
+def test_agreement_boots_robots_out_of_phase_deterministically_per_seed():
+    kw = dict(examples=8, agreement_examples=2, horizon_s=5.0, only=["agreement"])
+    first = check_protocol(InPhaseOnly, seed=3, **kw).results[0]
+    again = check_protocol(InPhaseOnly, seed=3, **kw).results[0]
+    assert not first.ok and first.counterexample == again.counterexample
+    assert "booting all at t = 0 the same robots do conclude" in first.detail
+    assert check_protocol(InPhaseOnly, seed=3, boot_jitter_s=0.0, **kw).valid

@@ -5,7 +5,8 @@ Schedule checks, searched with hypothesis over random schedules (``driver``, run
 failing check: deterministic given its inputs, isolated (no state shared between robots), actions and
 views well formed, message kinds and sizes declared, the class's own INVARIANTS, and the
 specifications of the shipped components it is built on (``specs``). Then two harness checks on
-random connected static graphs, robots fed noisy predictions of one true class: *agreement* without
+random connected static graphs, robots fed noisy predictions of one true class and booting at drawn
+offsets (out of phase within the simulator's boot jitter, or all at t = 0): *agreement* without
 loss, and *liveness* under loss, duplication and jitter (every message kind gets repeated chances,
 since every loss is an independent draw): every robot ends with that class as its synchronized
 belief (its internal belief, for a protocol with ``SYNCHRONIZES = False``).
@@ -36,7 +37,7 @@ from .graphs import StaticGraph
 from .harness import Harness, noisy_predictions
 from .replay import counterexample, qualname, to_jsonable
 from .specs import observers_for
-from .strategies import connected_graphs, schedules
+from .strategies import BOOT_JITTER_S, boot_offsets, connected_graphs, schedules
 
 #: Every check, in the order ``syncsbc check`` reports them.
 CHECK_TITLES = {
@@ -107,13 +108,16 @@ def conclusion_failure(
     synchronizes: bool,
     horizon_s: float = 90.0,
     net: dict[str, float] | None = None,
+    start_s: Sequence[float] | None = None,
 ) -> str | None:
     """Why robots on ``graph`` fed predictions of ``true_class`` (over ``net``: Harness loss,
-    duplicate, delay_s, jitter_s; none by default) do not all end believing it, or None."""
+    duplicate, delay_s, jitter_s; none by default), robot i booting at ``start_s[i]`` s (all at 0 by
+    default), do not all end believing it, or None."""
     try:
         robots = [factory(i) for i in range(graph.n)]
         predictions = noisy_predictions(true_class, n_classes, margin=3.0, noise=0.3, seed=seed)
-        trace = Harness(robots, graph, predictions=predictions, seed=seed, **(net or {})).run(horizon_s)
+        trace = Harness(robots, graph, predictions=predictions, seed=seed, start_s=start_s,
+                        **(net or {})).run(horizon_s)
     except Exception as exc:  # noqa: BLE001
         return f"running raised {exc!r}"
     which = "s" if synchronizes else "b"
@@ -123,27 +127,49 @@ def conclusion_failure(
         return None
     shown = ["-" if not any(f) else str(f.index(True)) for f in final]
     lossy = f" at {net['loss']:.0%} loss" if net and net.get("loss") else ""
-    return f"after {horizon_s:g} s{lossy} the robots' {which} name classes [{', '.join(shown)}], expected all {true_class}"
+    boots = f" (boots at [{', '.join(f'{t:g}' for t in start_s)}] s)" if start_s is not None and any(start_s) else ""
+    return (f"after {horizon_s:g} s{lossy}{boots} the robots' {which} name classes [{', '.join(shown)}], "
+            f"expected all {true_class}")
 
 
-def _harness_check(name, cls, factory, params, n_classes, examples, rng, horizon_s, net, shrink=True) -> CheckResult:
+@st.composite
+def _cases(draw, lo: int, n_classes: int, boot_jitter_s: float):
+    """(graph, true class, prediction seed, boot offsets s) for a harness check."""
+    graph = draw(connected_graphs(lo, 6))
+    return graph, draw(st.integers(0, n_classes - 1)), draw(st.integers(0, 2**16)), draw(boot_offsets(graph.n, boot_jitter_s))
+
+
+def _harness_check(name, cls, factory, params, n_classes, examples, rng, horizon_s, net, shrink=True,
+                   boot_jitter_s: float = BOOT_JITTER_S) -> CheckResult:
     sync = bool(getattr(cls, "SYNCHRONIZES", True))
     lo = 3 if net else 2
-    cases = st.tuples(connected_graphs(lo, 6), st.integers(0, n_classes - 1), st.integers(0, 2**16))
+    cases = _cases(lo, n_classes, boot_jitter_s)
 
     def fails(c) -> bool:
-        return conclusion_failure(factory, c[0], c[1], c[2], n_classes, sync, horizon_s, net) is not None
+        return conclusion_failure(factory, c[0], c[1], c[2], n_classes, sync, horizon_s, net, c[3]) is not None
 
+    # tried first, as the schedule checks' probes are: the simplest case (a star of lo robots, class 0,
+    # seed 0) with every robot booting at t = 0, since the search's first case boots them out of phase
+    probe = (StaticGraph(lo, tuple((0, i) for i in range(1, lo))), 0, 0, (0.0,) * lo)
+    search_seed = rng.random()
     try:
-        graph, true_class, case_seed = find(cases, fails, settings=_settings(examples, shrink), random=random.Random(rng.random()))
+        if boot_jitter_s > 0 and fails(probe):  # (at 0 jitter the search's first case is the probe)
+            graph, true_class, case_seed, start_s = probe
+        else:
+            graph, true_class, case_seed, start_s = find(cases, fails, settings=_settings(examples, shrink),
+                                                         random=random.Random(search_seed))
     except NoSuchExample:
-        return CheckResult(name, True, f"{examples} graph(s), {'s' if sync else 'b'}")
+        boots = f", boots within {boot_jitter_s:g} s" if boot_jitter_s > 0 else ", boots at 0"
+        return CheckResult(name, True, f"{examples} graph(s), {'s' if sync else 'b'}{boots}")
     except Flaky:
-        return CheckResult(name, False, "the same graph, classes and seed concluded once and not once: the "
+        return CheckResult(name, False, "the same graph, classes, seed and boots concluded once and not once: the "
                            "protocol depends on something outside its inputs (run the deterministic check)")
     except Exception as exc:  # noqa: BLE001 - never crash the kit
         return CheckResult(name, False, f"the check itself could not run: {exc!r}")
-    why = conclusion_failure(factory, graph, true_class, case_seed, n_classes, sync, horizon_s, net)
+    why = conclusion_failure(factory, graph, true_class, case_seed, n_classes, sync, horizon_s, net, start_s)
+    if why and any(start_s) and conclusion_failure(factory, graph, true_class, case_seed, n_classes, sync,
+                                                   horizon_s, net) is None:
+        why += "; booting all at t = 0 the same robots do conclude: the protocol needs the robots to boot in phase"
     doc = {
         "protocol": qualname(cls),
         "n_classes": n_classes,
@@ -153,6 +179,7 @@ def _harness_check(name, cls, factory, params, n_classes, examples, rng, horizon
         "graph": {"n": graph.n, "edges": [list(e) for e in graph.edges]},
         "true_class": true_class,
         "seed": case_seed,
+        "start_s": [float(t) for t in start_s],
         "horizon_s": horizon_s,
         "net": dict(net or {}),
         "predictions": "syncsbc.testing.noisy_predictions(true_class, n_classes, margin=3.0, noise=0.3, seed=seed)",
@@ -303,6 +330,7 @@ def check_protocol(
     agreement_examples: int | None = None,
     liveness_examples: int | None = None,
     horizon_s: float = 90.0,
+    boot_jitter_s: float = BOOT_JITTER_S,
     progress: Callable[[str], None] | None = None,
     only: Iterable[str] | None = None,
     fail_fast: bool = False,
@@ -310,7 +338,9 @@ def check_protocol(
 ) -> CheckReport:
     """Run the checks (all, or those named in ``only``) on ``cls``, constructed as
     ``cls(robot_id, n_classes, **params)``. Each schedule search tries ``examples`` schedules; the
-    agreement and liveness checks try ``examples // 8`` graphs unless given. With ``fail_fast`` the
+    agreement and liveness checks try the simplest graph with every robot booting at t = 0, then
+    ``examples // 8`` random graphs unless given, each robot booting at a drawn offset within
+    ``boot_jitter_s`` s (out of phase, or all at 0; 0 boots all at 0). With ``fail_fast`` the
     checks stop at the first that fails (the rest are reported as not run); without ``shrink`` a
     counterexample is the first failing case found, not a minimal one (faster)."""
     params = dict(params or {})
@@ -391,7 +421,8 @@ def check_protocol(
             continue
         if progress:
             progress(name)
-        results[name] = _harness_check(name, cls, factory, params, n_classes, n_cases, rng, horizon_s, net, shrink)
+        results[name] = _harness_check(name, cls, factory, params, n_classes, n_cases, rng, horizon_s, net, shrink,
+                                       boot_jitter_s)
         stop = fail_fast and not results[name].ok
     report.results = [results[name] for name in CHECK_TITLES if name in results]
     return report

@@ -17,8 +17,8 @@ with ``python -m syncsbc.testing.replay FILE``: it prints the failing robot's ev
 each caused, then re-runs the schedule with every check and prints the violation and the schedule
 step it happens at; exit 1 when the replayed schedule still fails, 0 when it no longer does, 2 when
 the file cannot be read. From Python: ``replay(doc)``. An agreement or liveness counterexample
-instead names a graph, a true class, a prediction seed and the network; ``replay_agreement(doc)``
-re-runs it in the harness.
+instead names a graph, a true class, a prediction seed, the network and each robot's boot time
+(``start_s``, s; all 0 when absent); ``replay_agreement(doc)`` re-runs it in the harness.
 """
 
 from __future__ import annotations
@@ -112,6 +112,16 @@ def replay(doc: dict[str, Any]) -> list[tuple[float, Any, list[Any]]]:
     return [(t, e, proto.handle(t, e)) for t, e in events]
 
 
+def boot_times(doc: dict[str, Any]) -> list[float]:
+    """Robot i's boot time (s) in an agreement or liveness counterexample: its ``start_s``, all 0 when
+    the file names none (written before the checks drew boots)."""
+    n = int(doc["graph"]["n"])
+    start_s = [float(t) for t in doc.get("start_s") or [0.0] * n]
+    if len(start_s) != n:
+        raise ValueError(f"start_s names {len(start_s)} boot times for {n} robots")
+    return start_s
+
+
 def replay_agreement(doc: dict[str, Any]):
     """Re-run an agreement (or liveness) counterexample; returns the harness ``Trace``."""
     from .graphs import StaticGraph
@@ -124,7 +134,8 @@ def replay_agreement(doc: dict[str, Any]):
     seed = int(doc["seed"])
     predictions = noisy_predictions(int(doc["true_class"]), m, margin=3.0, noise=0.3, seed=seed)
     net = {k: float(v) for k, v in (doc.get("net") or {}).items()}
-    return Harness(robots, graph, predictions=predictions, seed=seed, **net).run(float(doc["horizon_s"]))
+    start_s = boot_times(doc)
+    return Harness(robots, graph, predictions=predictions, seed=seed, start_s=start_s, **net).run(float(doc["horizon_s"]))
 
 
 def replay_schedule(doc: dict[str, Any]) -> tuple[dict[str, Any], int | None]:
@@ -160,8 +171,9 @@ def _main(doc: dict[str, Any]) -> int:
         if not wrong:
             print(f"ok: every robot ends believing class {doc['true_class']} (the {check} failure no longer happens)")
             return 0
+        boots = ", ".join(f"{t:g}" for t in boot_times(doc))
         print(f"FAIL {check}: robots {wrong} do not end with {which} = class {doc['true_class']} "
-              f"after {float(doc['horizon_s']):g} s")
+              f"after {float(doc['horizon_s']):g} s (boots at [{boots}] s)")
         return 1
     print(f"{doc['protocol']} robot {doc['robot']}, {doc['n_classes']} classes: {check}")
     for t, event, actions in replay(doc):
@@ -197,7 +209,9 @@ def main(argv: list[str] | None = None) -> int:
         with open(args[0], encoding="utf-8") as f:
             doc = json.load(f)
         load_qualname(doc["protocol"])
-    except (OSError, ValueError, KeyError, ImportError, AttributeError) as exc:
+        if "graph" in doc:
+            boot_times(doc)
+    except (OSError, ValueError, KeyError, TypeError, ImportError, AttributeError) as exc:
         print(f"error: {args[0]}: cannot load the counterexample: {exc}", file=sys.stderr)
         return 2
     return _main(doc)

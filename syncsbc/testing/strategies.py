@@ -1,11 +1,16 @@
-"""Hypothesis strategies for driving protocols: probability vectors, schedules, connected graphs."""
+"""Hypothesis strategies for driving protocols: probability vectors, schedules, connected graphs, boot offsets."""
 
 from __future__ import annotations
 
 import numpy as np
 from hypothesis import strategies as st
 
+from syncsbc.scenario.behavior import ControlConfig
+
 from .graphs import StaticGraph
+
+#: The simulator's default boot jitter (``control.boot_jitter_s``), s: robots boot at seeded times in [0, this].
+BOOT_JITTER_S = float(ControlConfig.model_fields["boot_jitter_s"].default)
 
 
 def probability_vectors(n_classes: int) -> st.SearchStrategy[tuple[float, ...]]:
@@ -53,3 +58,21 @@ def connected_graphs(draw, min_robots: int = 2, max_robots: int = 6) -> StaticGr
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
     extra = draw(st.lists(st.sampled_from(pairs), max_size=len(pairs))) if pairs else []
     return StaticGraph(n, tuple(edges) + tuple(extra))
+
+
+def boot_offsets(n_robots: int, max_s: float = BOOT_JITTER_S) -> st.SearchStrategy[tuple[float, ...]]:
+    """Per-robot boot times, s (robot i boots at the i-th): out of phase within [0, max_s) as the
+    simulator's ``control.boot_jitter_s`` spreads them, robot i at ((i / n + u_i) mod 1) max_s with u_i
+    drawn in [0, 1) (uniform for uniform u; every u_i = 0, the first case hypothesis tries, spreads the
+    boots evenly), or every robot at 0 (lockstep). A failure shrinks to lockstep when it happens there
+    too, else towards the even spread. Rounded to 1 ms."""
+    n = int(n_robots)
+    lockstep = st.just((0.0,) * n)
+    if max_s <= 0 or n < 2:
+        return lockstep
+
+    def spread(us: list[float]) -> tuple[float, ...]:
+        return tuple(round(((i / n + u) % 1.0) * max_s, 3) for i, u in enumerate(us))
+
+    phases = st.lists(st.floats(0.0, 1.0, exclude_max=True, allow_nan=False), min_size=n, max_size=n)
+    return st.one_of(phases.map(spread), lockstep)
