@@ -345,7 +345,7 @@ def test_kit_reports_exactly_the_authors_findings(name):
 
     cls = AUTHORS_STACKS[name]
     report = check_protocol(cls, examples=2, seed=0, shrink=False, only=SCHEDULE_CHECKS)
-    assert set(report.failed) == set(cls.FINDINGS)
+    assert set(report.failed) == set(cls.FINDINGS) & set(SCHEDULE_CHECKS)
     results = {r.name: r for r in report.results}
     assert "(authors' rule:" in results["invariants"].detail
     if name == "esi":  # the counts froze on a step the trigger skipped, where the rule qualifies a class
@@ -354,17 +354,31 @@ def test_kit_reports_exactly_the_authors_findings(name):
 
 
 @pytest.mark.parametrize("name", ["esb", "esi"])
-def test_kit_agreement_and_liveness_hold_for_the_authors_stacks(name):
-    from syncsbc.testing.checks import check_protocol
+def test_kit_agreement_and_liveness_report_exactly_the_authors_findings(name):
+    """Robots boot at drawn offsets: the authors' ESB, which concludes only in lockstep, fails agreement
+    and liveness and says why; their ESI holds both. With every boot at 0 (the kit's old blind spot) both pass."""
+    from syncsbc.testing.checks import HARNESS_CHECKS, check_protocol
+    from syncsbc.testing.replay import replay_agreement
 
-    report = check_protocol(AUTHORS_STACKS[name], seed=0, only=("agreement", "liveness"), shrink=False,
-                            agreement_examples=1, liveness_examples=1, horizon_s=60.0)
-    assert report.valid, [(r.name, r.detail) for r in report.results]
+    cls = AUTHORS_STACKS[name]
+    kw = dict(seed=0, only=HARNESS_CHECKS, shrink=False, agreement_examples=1, liveness_examples=1, horizon_s=60.0)
+    report = check_protocol(cls, **kw)
+    assert set(report.failed) == set(cls.FINDINGS) & set(HARNESS_CHECKS), [(r.name, r.detail) for r in report.results]
+    for r in report.results:
+        if r.ok:
+            continue
+        assert "(boots at [0, " in r.detail and "booting all at t = 0 the same robots do conclude" in r.detail
+        doc = r.counterexample
+        assert len(doc["start_s"]) == doc["graph"]["n"] and max(doc["start_s"]) > 0
+        assert replay_agreement(doc).final("s") == [(F, F, F)] * doc["graph"]["n"]  # the offsets replay
+    lockstep = check_protocol(cls, boot_jitter_s=0.0, **kw)
+    assert lockstep.valid, [(r.name, r.detail) for r in lockstep.results]
 
 
 def test_authors_esb_never_concludes_when_robots_boot_out_of_phase():
     """Every roll of the robot ahead in phase is adopted by the others, and each adoption restarts their
-    quiet timer although no bit changes: with staggered boots nobody is ever quiet. In lockstep it concludes."""
+    quiet timer although no bit changes: with staggered boots nobody is ever quiet. In lockstep it concludes.
+    (The kit's agreement and liveness checks draw such boots and fail it: see above.)"""
     from syncsbc.protocols import ESB
     from syncsbc.testing import Harness, complete, noisy_predictions
 

@@ -142,6 +142,9 @@ class AuthorsESB(AuthorsSampleHold):
     #: The kit's checks this stack fails, and the authors' rule behind each (docs/protocols.md).
     FINDINGS: ClassVar[dict[str, str]] = {
         "invariants": "our ESB invariants, each violation naming the authors' rule that breaks it",
+        "agreement": "robots booting out of phase never conclude: every roll by the robot ahead is adopted by "
+                     "the others and each adoption restarts their quiet timer (they do when all boot at t = 0)",
+        "liveness": "the same under loss: out of phase, nobody's gossip is ever quiet for quiet_s",
     }
 
     def _init_components(self, now: float) -> None:
