@@ -46,7 +46,8 @@ def test_100_robot_dispersal_converges_under_its_bands_not_the_builtin():
 @pytest.mark.parametrize("name,n", [("beyond-100", 100), ("beyond-1000", 1000)])
 def test_scale_sweeps_validate_and_point_at_their_bands(name, n):
     sweep = load_sweep(f"scenarios/paper/{name}.yaml")
-    assert len(sweep.specs) == 2
+    assert len(sweep.specs) == 4  # ESB and ESI under both rule sets
+    assert {spec.params["protocol.rules"] for spec in sweep.specs} == {"ours", "authors"}
     for spec in sweep.specs:
         assert spec.scenario["robots"]["count"] == n
         bands = spec.scenario["metrics"]["bands"]

@@ -69,6 +69,8 @@ SHORTER = [
          extra="--set duration_s=5"),
     Rule(r"^syncsbc reproduce ", "the CI form", extra="--quick"),
     Rule(r"^syncsbc check ", "5 examples per check", extra="--examples 5"),
+    Rule(r"^syncsbc tune ", "one trial per rule of 30 simulated seconds", subs=((r"--trials \d+", ""),),
+         extra="--trials 1 --set duration_s=30"),
     # datasets: one seed of 3 robots, unconverged episodes kept, at most 250 s (the bundled model's window is
     # 600 samples at 22 Hz: 250 s leaves the test split one even after --min-start 60); data/sbc8 keeps all 9
     # controllers (later commands pick some of them), the other datasets are of A1, C1 and D1 only

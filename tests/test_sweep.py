@@ -60,7 +60,7 @@ def test_run_spec_summary_equals_a_direct_simulation(tmp_path):
     spec = load_sweep(path).specs[0]
     record = run_spec(spec)
     direct = syncsbc.simulate(syncsbc.load_scenario(BASE, overrides=["duration_s=3", "robots.count=2"], seed=5)).summary
-    drop = ("wall_time_s", "real_time_factor")
+    drop = ("wall_time_s", "real_time_factor", "wall_s")
     assert {k: v for k, v in record["summary"].items() if k not in drop} == {k: v for k, v in direct.to_json().items() if k not in drop}
     assert record["id"] == spec.id and record["seed"] == 5 and record["code_version"].startswith(syncsbc.__version__)
     assert record["wall_time_s"] > 0

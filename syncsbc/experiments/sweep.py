@@ -38,7 +38,7 @@ from ..scenario import load_scenario, parse_override, yamlio
 from ..scenario.base import check_name
 
 #: Fields of summary.json that depend on the wall clock; everything else is deterministic.
-WALL_CLOCK_FIELDS = ("wall_time_s", "real_time_factor")
+WALL_CLOCK_FIELDS = ("wall_time_s", "real_time_factor", "wall_s")
 
 #: Most runs one sweep or tune file may expand to (grid points x seeds); checked before any is built.
 MAX_RUNS = 100_000
