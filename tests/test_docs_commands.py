@@ -79,7 +79,7 @@ SHORTER = [
     Rule(r"^syncsbc datagen ", "one seed of 3 robots, 250 s at most", subs=DATAGEN, extra="--unconverged keep"),
     Rule(r"^syncsbc (train|compare-models) ", "one epoch of a narrow model on few windows",
          subs=((r"--epochs \d+", ""), (r"--width \d+", ""), (r"--train-stride \d+", "")),
-         extra="--epochs 1 --width 8 --train-stride 600"),
+         extra="--epochs 1 --width 8 --train-stride 2400"),
     Rule(r"duration_s=90", "9 simulated seconds", subs=((r"duration_s=90", "duration_s=9"),)),
     # calibration recipes of docs/metrics.md (scripts: loops over scenarios and seeds): one seed per scenario;
     # the 100- and 1000-robot ones with 20 and 30 robots, each run just past its annotated stabilization time
