@@ -34,23 +34,11 @@ from ..trigger import StateMessage
 from ..wire import f32
 from .gossip import AuthorsAnomalyParams, AuthorsGossip, AuthorsGossipParams
 from .smoothing import AuthorsStack
-from .stage1 import AuthorsTriggerParams
+from .stage1 import AuthorsTriggerParams, finding
 
 GOSSIP_ROLL = "gossip.roll"
 GOSSIP_REREAD = "gossip.reread"
 GOSSIP_QUIET = "gossip.quiet"
-
-
-def finding(invariant, why: str):
-    """One of our invariants, checked on an authors' stack: its violation message names the authors' rule behind it."""
-
-    def check(proto, now, before, after, event, actions) -> str | None:
-        reason = invariant(proto, now, before, after, event, actions)
-        return None if reason is None else f"{reason} (authors' rule: {why})"
-
-    check.__name__ = invariant.__name__
-    check.__doc__ = f"{invariant.__doc__ or invariant.__name__} Violated by the authors' rule: {why}."
-    return check
 
 
 def disagreement(I: np.ndarray, states: list[np.ndarray]) -> float:

@@ -172,16 +172,16 @@ def mean_square_difference(P: np.ndarray, heard: list[np.ndarray]) -> np.ndarray
 # --------------------------------------------------------------------------- invariants
 
 
-def _finding(invariant, why: str):
-    """One of our invariants, checked on an authors' stack; its message names the authors' rule that breaks it."""
+def finding(invariant, why: str):
+    """One of our invariants, checked on an authors' stack: its violation message names the authors' rule behind it."""
 
-    def check_(proto, now, before, after, event, actions) -> str | None:
+    def check(proto, now, before, after, event, actions) -> str | None:
         reason = invariant(proto, now, before, after, event, actions)
         return None if reason is None else f"{reason} (authors' rule: {why})"
 
-    check_.__name__ = invariant.__name__
-    check_.__doc__ = f"{invariant.__doc__ or invariant.__name__} Broken by the authors' rule where: {why}."
-    return check_
+    check.__name__ = invariant.__name__
+    check.__doc__ = f"{invariant.__doc__ or invariant.__name__} Violated by the authors' rule: {why}."
+    return check
 
 
 def authors_belief_single(proto, now, before, after, event, actions) -> str | None:
@@ -255,7 +255,7 @@ class AuthorsSampleAndHold(_AuthorsStage1):
     name: ClassVar[str] = "authors:sample_hold"
     COMPONENTS = {**AuthorsStack.COMPONENTS, "trigger": AuthorsTriggerParams, "belief": SampleHoldParams,
                   "dropout": DropoutParams, "publish": PublishParams}
-    INVARIANTS = (_finding(held_state_only_at_triggers, FIRST_STEP), no_sync_belief)
+    INVARIANTS = (finding(held_state_only_at_triggers, FIRST_STEP), no_sync_belief)
 
     def _init_components(self, now: float) -> None:
         super()._init_components(now)
@@ -298,7 +298,7 @@ class AuthorsPureSH(AuthorsSampleAndHold):
 
     name: ClassVar[str] = "authors:pure_sh"
     SYNCHRONIZES = True
-    INVARIANTS = (_finding(held_state_only_at_triggers, FIRST_STEP), sync_is_internal)
+    INVARIANTS = (finding(held_state_only_at_triggers, FIRST_STEP), sync_is_internal)
 
     def _set_b(self, b: tuple[bool, ...]) -> list[Action]:
         return super()._set_b(b) + self._set_s(b)
