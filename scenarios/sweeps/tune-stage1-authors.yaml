@@ -1,11 +1,11 @@
 # Tune the authors' four Stage-1 belief rules (protocol.rules: authors) as tune-stage1.yaml tunes ours:
 # each robot's first correct internal belief should come at t_GT, not before, scored on three behaviors
-# x 1 seed: one seed and 12 trials per rule, to stay within 15 minutes on one core (144 runs of about
-# 5.5 s CPU each). The search spaces are the authors' own parameters (docs/protocols.md "Differences
+# x 2 seeds and 40 trials per rule, the budget tune-stage1.yaml gives ours (960 runs of about 0.4 s CPU
+# each: about 6 minutes with --workers 2 on the 2-core machine). The search spaces are the authors' own parameters (docs/protocols.md "Differences
 # from the authors' code"): S&H's tau, rho, hysteresis and sigma as ours; averaging's count-up mean ep
 # and hysteresis; entropy fusion's gate on the own P and the neighbour bonus; neighbour variance's
 # count-up disagreement eps and hysteresis.
-# Run it:  syncsbc tune scenarios/sweeps/tune-stage1-authors.yaml --workers 1
+# Run it:  syncsbc tune scenarios/sweeps/tune-stage1-authors.yaml --workers 2
 name: tune-stage1-authors
 scenario: ../examples/aggregation-a1.yaml
 set:
@@ -14,9 +14,9 @@ set:
   protocol.rules: authors
 grid:
   behavior.schedule.0.controller: [A1, C1, D1]
-seeds: 1
+seeds: 2
 strategies: [sample_hold, averaging, entropy, variance]
-trials: 12
+trials: 40
 early_weight: 2.0
 miss_penalty_s: 10.0
 space:
