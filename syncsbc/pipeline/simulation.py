@@ -54,9 +54,20 @@ class Simulation:
     def run(self, progress: ProgressFn | None = None) -> RunResult:
         """Simulate ``duration_s`` seconds and return the result (nothing is written to disk).
         ``progress(now_s, duration_s)`` is called about once per simulated second."""
+        self.start(progress)
+        self.kernel.advance(self.kernel.end_s)
+        return self.finish()
+
+    def start(self, progress: ProgressFn | None = None) -> None:
+        """Begin the run; then ``kernel.advance(t)`` up to ``kernel.end_s`` and :meth:`finish` (what
+        :meth:`run` does in one go; a lockstep sweep steps several simulations in turn this way)."""
         if self.onboard is not None:
             self.onboard.start()  # boots and crashes go on the heap before the first tick
-        result = self.kernel.run(progress)
+        self.kernel.start(progress)
+
+    def finish(self) -> RunResult:
+        """The result of a run advanced to its end: the kernel's, with the on-board files and blocks."""
+        result = self.kernel.finish()
         ended = time.perf_counter()
         groups = None
         if self.stream is not None:

@@ -211,17 +211,43 @@ class Kernel:
 
     def run(self, progress: ProgressFn | None = None) -> RunResult:
         """Simulate ``duration_s`` seconds and return the result (nothing is written to disk)."""
-        sc = self.scenario
+        self.start(progress)
+        self.advance(self.end_s)
+        return self.finish()
+
+    # The same run in pieces, for a caller that steps several kernels in turn (a lockstep sweep):
+    # start(), advance(t) with rising t up to end_s, finish(). Pausing between events changes nothing.
+
+    @property
+    def end_s(self) -> float:
+        """Simulated time the run stops at, s (every event before it is processed)."""
+        return self.scenario.duration_s + 1e-9
+
+    def start(self, progress: ProgressFn | None = None) -> None:
+        """Open the first segment and start the tick process (events scheduled before stay first at t = 0)."""
         self.recorder.start_segment(0.0, 0, self.schedule)
+        self._progress = progress
+        self._loop_s = 0.0
+        self.env.process(self._physics(self.scenario.duration_s, progress))
+
+    def advance(self, until_s: float) -> None:
+        """Process every event before ``until_s`` (capped at :attr:`end_s`), simulated s; a time already
+        reached does nothing."""
+        until_s = min(until_s, self.end_s)
+        if until_s <= self.env.now:
+            return
         started = time.perf_counter()
-        self.env.process(self._physics(sc.duration_s, progress))
-        self.env.run(until=sc.duration_s + 1e-9)
-        wall = time.perf_counter() - started
+        self.env.run(until=until_s)
+        self._loop_s += time.perf_counter() - started
+
+    def finish(self) -> RunResult:
+        """Close the last segment and return the result; call after ``advance(end_s)``."""
+        sc = self.scenario
         self.recorder.end_segment(sc.duration_s, self._detector)
-        if progress is not None:
-            progress(sc.duration_s, sc.duration_s)
+        if self._progress is not None:
+            self._progress(sc.duration_s, sc.duration_s)
         return self.recorder.result(
-            wall_time_s=wall, world=self.world, bands=self.bands, switches=self.schedule.switches
+            wall_time_s=self._loop_s, world=self.world, bands=self.bands, switches=self.schedule.switches
         )
 
 
