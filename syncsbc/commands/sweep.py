@@ -24,14 +24,18 @@ def register(app: typer.Typer) -> None:
         set_: list[str] = typer.Option([], "--set", help="Extra fixed override key.path=value for every run (repeatable)."),
         keep_runs: bool = typer.Option(False, "--keep-runs", help="Also write each run directory to OUT/runs/ID."),
         dry_run: bool = typer.Option(False, "--dry-run", help="Validate and count the runs; run nothing, write nothing."),
+        lockstep: int = typer.Option(0, "--lockstep", help="Step runs that differ only in seed K at a time in one process, together (0: off; docs/sweeps.md)."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
     ) -> None:
         """Run every (grid point, seed) of FILE not yet in the store; a rerun skips finished runs."""
+        from ..errors import UserError
         from ..experiments.executors import make_executor
         from ..experiments.store import ResultsStore, read_records
         from ..experiments.sweep import load_sweep, run_sweep
 
         console = Console(stderr=True)
+        if lockstep < 0:
+            raise UserError("must be 0 (off) or a group size of at least 1", source="--lockstep")
         plan = load_sweep(file, extra_overrides=set_)  # every run's scenario validated here
         store_dir = out if out is not None else default_store(plan.name)
         finished = {r["id"] for r in read_records(store_dir / "results.jsonl")} if store_dir.is_dir() else set()
@@ -51,7 +55,8 @@ def register(app: typer.Typer) -> None:
                 def progress(done: int, total: int, failed: int) -> None:
                     bar.update(task, completed=done, total=total, failed=f"[red]{failed} failed[/]" if failed else "")
 
-                outcome = run_sweep(plan, store_dir, executor, keep_runs=keep_runs, progress=progress)
+                outcome = run_sweep(plan, store_dir, executor, keep_runs=keep_runs, progress=progress,
+                                    lockstep=lockstep)
         store = ResultsStore(outcome.store, plan.metrics)
         if not quiet:
             console.print(

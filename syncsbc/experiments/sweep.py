@@ -320,14 +320,24 @@ def run_spec(spec: RunSpec) -> dict[str, Any]:
         if spec.keep_dir:
             result.write(spec.keep_dir)
     except Exception as exc:  # reported per run; the sweep goes on
-        return {"id": spec.id, "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
+        return error_record(spec, exc)
+    return spec_record(spec, result, time.perf_counter() - started)
+
+
+def error_record(spec: RunSpec, exc: Exception) -> dict[str, Any]:
+    """The failure record of a run that raised ``exc`` (call it inside the ``except``: it formats the traceback)."""
+    return {"id": spec.id, "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
+
+
+def spec_record(spec: RunSpec, result, wall_time_s: float) -> dict[str, Any]:
+    """The store record of a finished run: ``result`` its RunResult, ``wall_time_s`` its worker's time, s."""
     return {
         "id": spec.id,
         "overrides": list(spec.overrides),
         "params": spec.params,
         "seed": spec.seed,
         "summary": result.summary.to_json(),
-        "wall_time_s": round(time.perf_counter() - started, 6),
+        "wall_time_s": round(wall_time_s, 6),
         "code_version": code_version(),
     }
 
@@ -343,6 +353,23 @@ def _lost_record(spec: RunSpec, attempts: int, exc: BaseException) -> dict[str, 
             f"{str(exc).splitlines()[0] if str(exc) else 'no message'})", "traceback": ""}
 
 
+def _records(executor, todo: list[RunSpec], lockstep: int):
+    """Each spec's record as its run (or its lockstep group) finishes."""
+    from .executors import completed
+
+    if lockstep <= 1:
+        for _spec, record in completed(executor, run_spec, todo, on_lost=_lost_record):
+            yield record
+        return
+    from .lockstep import lockstep_groups, run_group
+
+    def lost(group, attempts, exc):
+        return [_lost_record(spec, attempts, exc) for spec in group]
+
+    for _group, records in completed(executor, run_group, lockstep_groups(todo, lockstep), on_lost=lost):
+        yield from records
+
+
 @dataclass
 class SweepOutcome:
     """What ``run_sweep`` did: runs in the sweep, already finished before, run now, and those that raised."""
@@ -355,17 +382,20 @@ class SweepOutcome:
 
 
 def run_sweep(sweep: Sweep, out_dir: str | Path, executor, *, keep_runs: bool = False,
-              progress=None) -> SweepOutcome:
+              progress=None, lockstep: int = 0) -> SweepOutcome:
     """Run every spec of ``sweep`` not yet in the store at ``out_dir``, appending each record as it finishes.
 
     ``executor`` comes from ``executors.make_executor``; ``progress(finished, to_run, failed)`` is called
     before the first run and after each. With ``keep_runs`` each run directory goes to ``out_dir/runs/ID``.
+    ``lockstep`` K >= 2 runs specs that differ only in seed K at a time in one worker, stepped together
+    (:mod:`.lockstep`); the records are the same.
     """
     from dataclasses import replace
 
-    from .executors import completed
     from .store import ResultsStore
 
+    if lockstep < 0:
+        raise UserError("must be 0 (off) or a group size of at least 1", source="--lockstep")
     out = Path(out_dir).resolve()
     store = ResultsStore(out, sweep.metrics, sweep.param_keys).open()
     failures: list[dict[str, Any]] = []
@@ -383,7 +413,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor, *, keep_runs: bool = 
         finished = 0
         if progress:
             progress(0, len(todo), 0)
-        for _spec, record in completed(executor, run_spec, todo, on_lost=_lost_record):
+        for record in _records(executor, todo, lockstep):
             if "error" in record:
                 store.append_failure(record)
                 failures.append(record)
