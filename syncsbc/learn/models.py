@@ -84,21 +84,40 @@ class TemporalBlock(nn.Module):
         return torch.relu(self.body(x) + self.skip(x))
 
 
+#: How the TCN pools its last block over a window: every position, or only those whose receptive field
+#: lies inside the window (the last ``T - R + 1``), which makes streamed predictions exact with no prefix.
+TCN_POOLS = ("all", "valid")
+
+
 @register("tcn")
 class TCN(nn.Module):
-    """The paper's TCN: residual causal blocks (dilations 1..16, kernel 3, dropout 0.2), average pool, head."""
+    """The paper's TCN: residual causal blocks (dilations 1..16, kernel 3, dropout 0.2), average pool, head.
+
+    ``pool="all"`` (the paper's, the default) averages the last block over every window position;
+    ``"valid"`` over the positions ``t >= R - 1`` only (``R`` = :attr:`receptive_field`, 125 samples for
+    kernel 3 and dilations 1..16), which never see the convolutions' left zero padding; a window must then
+    be at least ``R`` samples long."""
 
     def __init__(self, width: int = 128, n_classes: int = 3, in_channels: int = 1, kernel: int = 3,
-                 dilations: tuple[int, ...] = (1, 2, 4, 8, 16), dropout: float = 0.2):
+                 dilations: tuple[int, ...] = (1, 2, 4, 8, 16), dropout: float = 0.2, pool: str = "all"):
         super().__init__()
+        if pool not in TCN_POOLS:
+            raise ValueError(f"TCN pool must be one of {', '.join(TCN_POOLS)}, not {pool!r}")
         chans = [in_channels] + [width] * len(dilations)
         self.blocks = nn.Sequential(
             *(TemporalBlock(chans[i], chans[i + 1], kernel, d, dropout) for i, d in enumerate(dilations))
         )
         self.head = Head(width, n_classes)
+        self.pool = pool
+        self.receptive_field = 1 + 2 * (kernel - 1) * sum(dilations)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         h = self.blocks(_channels_last(x).transpose(1, 2))
+        if self.pool == "valid":
+            if h.shape[2] < self.receptive_field:
+                raise ValueError(f"valid pooling needs windows of at least {self.receptive_field} samples, "
+                                 f"got {h.shape[2]}")
+            h = h[:, :, self.receptive_field - 1:]
         return self.head(h.mean(dim=2))
 
 

@@ -132,6 +132,8 @@ class StreamingClassifier(WindowClassifier):
         self.clf = classifier
         self.net = TCNStream(_tcn_of(classifier))
         self.rf = self.net.receptive_field
+        #: pool="valid": the pooled feature is the streamed part alone (no padded prefix to recompute)
+        self.valid = getattr(_tcn_of(classifier), "pool", "all") == "valid"
         #: samples of a window whose output is streamed: positions rf-1 .. window-1
         self.streamed = self.window - self.rf + 1
         self._slots = self.streamed // self.stride + 1
@@ -163,7 +165,8 @@ class StreamingClassifier(WindowClassifier):
         start = c - self.streamed  # = rf - 1 + k * stride
         slot = ((start - (self.rf - 1)) // self.stride) % self._slots
         streamed_sum = self._p[robots] - self._snap[robots, slot]
-        return self._window_samples(robots, 0, self.rf - 1), streamed_sum
+        prefix_len = 0 if self.valid else self.rf - 1
+        return self._window_samples(robots, 0, prefix_len), streamed_sum
 
     def _restart(self, robots: np.ndarray, at: np.ndarray) -> None:
         """Begin the streams of ``robots`` afresh at sample ``at`` (zero contexts, P(at) = 0)."""
@@ -204,6 +207,10 @@ class StreamingClassifier(WindowClassifier):
         model = self.clf.model
         out = np.empty((len(prefix), len(self.clf.classes)), dtype=np.float32)
         with torch.inference_mode():
+            if self.valid:
+                pooled = (torch.from_numpy(streamed) / self.streamed).float()
+                out[:] = torch.softmax(model.head(pooled), dim=1).numpy()
+                return out
             for a in range(0, len(prefix), self.max_batch):
                 x = self._normalised(prefix[a:a + self.max_batch])
                 zeros = [torch.zeros(len(x), ch, left) for ch, left in self.net.contexts]
