@@ -67,11 +67,63 @@ def _stream_filter(ds, controllers: list[str] | None, robots: list[int] | None,
     return keep
 
 
+def _span(text: str | None, name: str, cast=float) -> tuple | None:
+    """``LOW:HIGH`` (or one value, LOW = HIGH) -> (low, high); None for no text."""
+    if not text:
+        return None
+    parts = text.split(":")
+    try:
+        if len(parts) in (1, 2):
+            return (cast(parts[0]), cast(parts[-1]))
+    except ValueError:
+        pass
+    raise UserError(f"{text!r} is not a range LOW:HIGH", source=name)
+
+
 def _ints(text: str | None, name: str) -> list[int] | None:
     try:
         return [int(v) for v in _csv(text)] if text else None
     except ValueError:
         raise UserError(f"{text!r} is not a comma-separated list of integers", source=name) from None
+
+
+def _conditions(clf, model: str, path: Path, *, stride, controllers, seeds, duration, only, out) -> None:
+    """``syncsbc evaluate MODEL --conditions FILE``: the generalisation table (syncsbc.pipeline.generalisation)."""
+    from rich.table import Table
+
+    from ..pipeline.generalisation import episode_count, load_conditions, run_condition, write_table
+
+    held = load_conditions(path)
+    if only:
+        unknown = sorted(set(only) - {h.name for h in held})
+        if unknown:
+            raise UserError(f"no condition named {unknown}; the file lists {', '.join(h.name for h in held)}",
+                            source="--only")
+        held = [h for h in held if h.name in only]
+    opts = {"seeds": seeds, "duration_s": duration, "controllers": controllers}
+    console = Console()
+    results = []
+    with _progress(console) as p:
+        total = p.add_task("conditions", total=len(held), info="")
+        for i, h in enumerate(held):
+            eps = p.add_task(f"  {h.name}", total=episode_count(h, **opts), info="")
+            results.append(run_condition(clf, h, stride=stride, **opts,
+                                         on_episode=lambda done, info, t=eps: p.update(t, completed=done, info=info)))
+            p.update(total, completed=i + 1, info=f"{h.name}: {results[-1].accuracy:.4f}")
+    table = Table(title=f"generalisation of {model} ({path})")
+    for col in ("condition", "episodes kept", "windows", "accuracy", "macro F1", "target", ""):
+        table.add_column(col, justify="left" if col == "condition" else "right")
+    for r in results:
+        table.add_row(r.name, f"{r.kept}/{r.episodes}", str(r.windows), f"{r.accuracy:.4f}", f"{r.macro_f1:.4f}",
+                      f">= {r.target:g}", r.verdict())
+    console.print(table)
+    short = [r.name for r in results if not r.met]
+    console.print(f"{len(results) - len(short)}/{len(results)} conditions meet their target"
+                  + (f"; short: {', '.join(short)}" if short else ""), highlight=False, soft_wrap=True)
+    if out:
+        write_table(results, out, {"model": model, "conditions_file": str(path), "stride": stride, "seeds": seeds,
+                                   "duration_s": duration, "controllers": controllers})
+        console.print(f"[green]wrote[/] {out}", highlight=False, soft_wrap=True)
 
 
 def register(app: typer.Typer) -> None:
@@ -80,7 +132,7 @@ def register(app: typer.Typer) -> None:
         out: Path = typer.Argument(..., help="Dataset directory to write (streams.npz + manifest.json)."),
         controllers: str = typer.Option("C1,C2,C3,D1,D2,D3,A1,A2,A3", help="Known controller ids, comma-separated."),
         seeds: str = typer.Option("0,1,2", help="Seeds (initial conditions), comma-separated."),
-        robots: str = typer.Option("8", help="Swarm sizes, comma-separated."),
+        robots: str = typer.Option("8", help="Swarm sizes, comma-separated, or a range LOW:HIGH drawn per episode."),
         duration: float = typer.Option(300.0, "--duration", help="Simulated seconds per episode."),
         variants: int = typer.Option(0, help="Seeded parameter variants per controller, in addition to it."),
         variant_scale: float = typer.Option(0.1, help="Relative size of a variant's parameter perturbation."),
@@ -89,15 +141,27 @@ def register(app: typer.Typer) -> None:
         unconverged: str = typer.Option("skip", help="Episodes without t_GT: 'skip' or 'keep' (from --min-start)."),
         scenario: Path = typer.Option(None, help="Base scenario file (default: built-in defaults)."),
         set_: list[str] = typer.Option([], "--set", help="Scenario override key.path=value (repeatable)."),
+        arena_width: str = typer.Option(None, "--arena-width",
+                                        help="Arena width range LOW:HIGH, metres, drawn per episode."),
+        aspect: str = typer.Option(None, "--aspect", help="Arena aspect (width / height) range LOW:HIGH, drawn per "
+                                   "episode (with the base width when --arena-width is not given)."),
+        placement: str = typer.Option("scenario", help="Placement: scenario (the base's), grid, random, or both "
+                                      "(drawn per episode)."),
+        noise: str = typer.Option(None, "--noise", help="sensor.noise_frac range LOW:HIGH, drawn per episode."),
+        condition_seed: int = typer.Option(0, help="Seed of the per-episode condition draws."),
     ) -> None:
         """Run controller rollouts and write a labelled, split ToF dataset."""
         from ..pipeline.episodes import DatagenConfig, generate
 
+        ranged = ":" in robots
         cfg = DatagenConfig(
             controllers=_csv(controllers) or [], seeds=_ints(seeds, "--seeds") or [],
-            robots=_ints(robots, "--robots") or [], duration_s=duration, variants=variants,
-            variant_scale=variant_scale, settle_s=settle, min_start_s=min_start, unconverged=unconverged,
-            scenario=str(scenario) if scenario else None, overrides=list(set_),
+            robots=[] if ranged else _ints(robots, "--robots") or [],
+            robot_range=_span(robots, "--robots", int) if ranged else None, duration_s=duration,
+            variants=variants, variant_scale=variant_scale, settle_s=settle, min_start_s=min_start,
+            unconverged=unconverged, scenario=str(scenario) if scenario else None, overrides=list(set_),
+            arena_width_m=_span(arena_width, "--arena-width"), aspect=_span(aspect, "--aspect"),
+            placement=placement, noise_frac=_span(noise, "--noise"), condition_seed=condition_seed,
         )
         console = Console()
         with _progress(console) as p:
@@ -127,9 +191,12 @@ def register(app: typer.Typer) -> None:
         patience: int = typer.Option(5, min=1, help="Epochs without validation improvement before stopping."),
         controllers: str = typer.Option(None, help="Train only on these controllers' streams (comma-separated)."),
         robots: str = typer.Option(None, help="Train only on these swarm sizes (comma-separated)."),
+        pool: str = typer.Option("all", help="TCN pooling: all (every window position, the paper's) or valid "
+                                 "(only positions whose receptive field lies inside the window: exact streaming)."),
         out: Path = typer.Option(..., "--out", help="Checkpoint to write (.pt, or .safetensors)."),
     ) -> None:
-        """Train a classifier with early stopping on the validation split."""
+        """Train a classifier with early stopping on the validation split; a dataset that records its
+        conditions also gets the model card OUT.json beside the checkpoint (its training ranges)."""
         from ..learn.checkpoint import save_checkpoint
         from ..learn.dataset import load_dataset
         from ..learn.models import ARCHITECTURES
@@ -138,36 +205,68 @@ def register(app: typer.Typer) -> None:
         if arch not in ARCHITECTURES:
             raise UserError(f"unknown architecture {arch!r}; expected one of {', '.join(ARCHITECTURES)}",
                             source="--arch")
+        from ..learn.models import TCN_POOLS
+
+        if pool not in TCN_POOLS:
+            raise UserError(f"unknown pooling {pool!r}; expected one of {', '.join(TCN_POOLS)}", source="--pool")
+        if pool != "all" and arch != "tcn":
+            raise UserError(f"--pool {pool} is a TCN option, not one of {arch!r}", source="--pool")
         ds = load_dataset(data)
         keep = _stream_filter(ds, _csv(controllers), _ints(robots, "--robots"))
         cfg = TrainConfig(arch=arch, width=width, window=window, stride=stride, epochs=epochs,
-                          batch_size=batch_size, lr=lr, patience=patience, seed=seed, train_stride=train_stride)
+                          batch_size=batch_size, lr=lr, patience=patience, seed=seed, train_stride=train_stride,
+                          model_options={} if pool == "all" else {"pool": pool})
         console = Console()
         with _progress(console) as p:
             res = train(ds, cfg, streams=keep, callbacks=_RichTraining(p, arch))
+        from ..learn.card import write_card
+
         save_checkpoint(out, res.model, res.header)
+        card = write_card(out, ds.manifest, window, keep)
         best = res.history[res.best_epoch - 1]
-        console.print(f"[green]wrote[/] {out}: best epoch {res.best_epoch}, val accuracy {best['val_accuracy']:.4f}, "
-                      f"{res.train_windows_per_s:.0f} training windows/s", highlight=False, soft_wrap=True)
+        console.print(f"[green]wrote[/] {out}{f' and its card {card}' if card else ''}: best epoch {res.best_epoch}, "
+                      f"val accuracy {best['val_accuracy']:.4f}, {res.train_windows_per_s:.0f} training windows/s",
+                      highlight=False, soft_wrap=True)
 
     @app.command("evaluate")
     def evaluate_cmd(
         model: str = typer.Argument(..., help="Checkpoint path, or 'builtin'."),
-        data: Path = typer.Argument(..., help="Dataset directory."),
+        data: Path = typer.Argument(None, help="Dataset directory (not with --conditions)."),
         split: str = typer.Option("test", help="Split to score: train, val, test, or all (a dataset never trained on)."),
-        stride: int = typer.Option(None, help="Window stride, samples (default: the checkpoint's)."),
+        stride: int = typer.Option(None, help="Window stride, samples (default: the checkpoint's, or the "
+                                   "conditions file's)."),
         controllers: str = typer.Option(None, help="Score only these controllers' streams."),
         robots: str = typer.Option(None, help="Score only these swarm sizes."),
         variants_only: bool = typer.Option(False, "--variants-only", help="Score only seeded controller variants."),
         json_out: Path = typer.Option(None, "--json", help="Also write the metrics as JSON here."),
+        conditions: Path = typer.Option(None, "--conditions", help="Generalisation benchmark: a YAML of held-out "
+                                        "conditions (e.g. scenarios/conditions/generalisation.yaml), each simulated "
+                                        "afresh and scored."),
+        seeds: str = typer.Option(None, help="With --conditions: episode seeds for every condition (comma-separated)."),
+        duration: float = typer.Option(None, "--duration", help="With --conditions: simulated seconds per episode."),
+        only: str = typer.Option(None, help="With --conditions: run only these conditions (names, comma-separated)."),
+        out: Path = typer.Option(None, "--out", help="With --conditions: write the table here (.csv, else JSON)."),
     ) -> None:
-        """Accuracy, macro F1, Brier, ECE (15 bins) and the confusion matrix on one split."""
+        """Accuracy, macro F1, Brier, ECE (15 bins) and the confusion matrix on one split; or, with
+        --conditions, accuracy and macro F1 per held-out condition against its target."""
+        from ..learn.inference import load_classifier
+
+        if conditions is not None:
+            if data is not None or robots or variants_only or json_out or split != "test":
+                raise UserError("--conditions simulates its own episodes: give no DATA, --split, --robots, "
+                                "--variants-only or --json (the table goes to --out)", source="--conditions")
+            _conditions(load_classifier(model), model, conditions, stride=stride, controllers=_csv(controllers),
+                        seeds=_ints(seeds, "--seeds"), duration=duration, only=_csv(only), out=out)
+            return
+        if data is None:
+            raise UserError("give a dataset directory DATA, or --conditions FILE", source="evaluate")
+        if seeds or duration is not None or only or out:
+            raise UserError("--seeds, --duration, --only and --out go with --conditions", source="evaluate")
         from rich.table import Table
 
         from ..core.classes import CLASSES
         from ..learn.dataset import SPLITS, load_dataset
         from ..learn.evaluate import ECE_BINS, evaluate
-        from ..learn.inference import load_classifier
 
         if split not in (*SPLITS, "all"):
             raise UserError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}, all", source="--split")

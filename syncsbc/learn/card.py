@@ -3,9 +3,12 @@
 A model's conditions come from its model card: for ``builtin``, ``weights/tcn-default.json``
 (``trained_on.datagen``: the ``syncsbc datagen`` settings of its training data); for a checkpoint
 ``X.safetensors`` (or ``.pt``), a card ``X.json`` beside it in the same layout when there is one, else the
-checkpoint header (swarm sizes of its dataset and its window; the arena is then not known). The
-datagen settings give the swarm sizes (``robots``), the window (samples) and the arena: the datagen base
-scenario (the built-in defaults when none) with its overrides, sized for each swarm size.
+checkpoint header (its dataset's conditions, else its swarm sizes, and its window). A card or header that
+holds ``conditions`` (the spans of swarm size and arena sides the training episodes covered, which
+``syncsbc datagen`` records per episode and ``syncsbc train`` copies into the card it writes beside the
+checkpoint) gives the ranges from the data; an older card's datagen settings give the swarm sizes
+(``robots``), the window (samples) and the arena: the datagen base scenario (the built-in defaults when
+none) with its overrides, sized for each swarm size.
 
 :func:`out_of_distribution` lists, one phrase each, the conditions of a scenario outside those ranges;
 ``syncsbc run`` prints them in one line before the run and summary.json records them
@@ -41,6 +44,60 @@ def _span(values: list[float]) -> tuple[Any, Any] | None:
     return (min(values), max(values)) if values else None
 
 
+def _num_span(values: list[Any]) -> list[Any] | None:
+    vals = [v for v in values if v is not None]
+    return [min(vals), max(vals)] if vals else None
+
+
+def conditions_of(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """The spans a set of episode (or stream) records covers: ``robots``, ``arena_w_m``, ``arena_h_m`` (metres),
+    ``aspect`` (width / height), ``noise_frac`` as [low, high] and ``placement`` as the sorted kinds; None
+    where no record says."""
+    w = [r.get("arena_w_m") for r in records]
+    h = [r.get("arena_h_m") for r in records]
+    aspect = [a / b if a is not None and b else None for a, b in zip(w, h)]
+    kinds = sorted({str(r["placement"]) for r in records if r.get("placement") is not None})
+    return {"robots": _num_span([r.get("n_robots") for r in records]), "arena_w_m": _num_span(w),
+            "arena_h_m": _num_span(h), "aspect": _num_span(aspect), "placement": kinds or None,
+            "noise_frac": _num_span([r.get("noise_frac") for r in records])}
+
+
+def dataset_conditions(manifest: dict[str, Any], streams: list[int] | None = None) -> dict[str, Any] | None:
+    """The conditions the streams ``streams`` (None: all) of a dataset manifest cover, from their records;
+    None for a dataset whose records carry no condition (written before they were recorded)."""
+    recs = manifest.get("streams") or []
+    recs = recs if streams is None else [recs[i] for i in streams]
+    if not recs or not all("arena_w_m" in r for r in recs):
+        return None
+    return conditions_of(recs)
+
+
+def write_card(checkpoint: str | Path, manifest: dict[str, Any], window: int,
+               streams: list[int] | None = None) -> Path | None:
+    """Write the model card ``X.json`` beside checkpoint ``X.*``: the training data's datagen settings, the
+    conditions its streams cover, the model's window (samples) and the code version, in the bundled card's
+    layout; None (nothing written) when the dataset records no conditions."""
+    conditions = dataset_conditions(manifest, streams)
+    if conditions is None or not isinstance(manifest.get("datagen"), dict):
+        return None
+    path = Path(checkpoint).with_suffix(".json")
+    card = {"model": Path(checkpoint).name,
+            "trained_on": {"datagen": manifest["datagen"], "conditions": conditions, "window": int(window),
+                           "code_version": manifest.get("code_version")}}
+    path.write_text(json.dumps(card, indent=2) + "\n", encoding="utf-8")
+    return path
+
+
+def _pair(value: Any, cast=float) -> tuple[Any, Any] | None:
+    return (cast(value[0]), cast(value[1])) if isinstance(value, (list, tuple)) and len(value) == 2 else None
+
+
+def ranges_from_conditions(conditions: dict[str, Any], window: int | None, source: str) -> TrainingRanges:
+    """Ranges from recorded ``conditions`` (:func:`conditions_of`) and the window (samples)."""
+    return TrainingRanges(source, _pair(conditions.get("robots"), int), (window, window) if window else None,
+                          _pair(conditions.get("arena_w_m")), _pair(conditions.get("arena_h_m")))
+
+
 def ranges_from_datagen(datagen: dict[str, Any], source: str) -> TrainingRanges:
     """Ranges of one ``datagen`` record (a dataset manifest's or a model card's ``trained_on.datagen``)."""
     from ..scenario import load_scenario
@@ -70,14 +127,22 @@ def training_ranges(model: str, header: dict[str, Any] | None = None) -> Trainin
     card = BUILTIN_CARD if model == "builtin" else Path(model).with_suffix(".json")
     if card.is_file():
         try:
-            datagen = json.loads(card.read_text(encoding="utf-8"))["trained_on"]["datagen"]
+            trained_on = json.loads(card.read_text(encoding="utf-8"))["trained_on"]
+            datagen = trained_on["datagen"]
         except (ValueError, KeyError, TypeError):
-            datagen = None
+            trained_on, datagen = {}, None
+        source = "the bundled model card" if model == "builtin" else str(card)
+        conditions = trained_on.get("conditions") if isinstance(trained_on, dict) else None
+        if isinstance(conditions, dict) and isinstance(datagen, dict):
+            return ranges_from_conditions(conditions, trained_on.get("window", datagen.get("window")), source)
         if isinstance(datagen, dict):
-            return ranges_from_datagen(datagen, "the bundled model card" if model == "builtin" else str(card))
+            return ranges_from_datagen(datagen, source)
     if header is None:
         return None
     info = (header.get("training") or {}).get("dataset_info") or {}
+    if isinstance(info.get("conditions"), dict):
+        return ranges_from_conditions(info["conditions"], int(header["window"]) if header.get("window") else None,
+                                      str(model))
     robots = [int(n) for n in info.get("robots") or []]
     window = int(header["window"]) if header.get("window") else None
     if not robots and window is None:

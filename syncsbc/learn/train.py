@@ -89,6 +89,14 @@ def _proba(model: nn.Module, x: torch.Tensor, batch: int) -> np.ndarray:
         return torch.cat([torch.softmax(model(x[a:a + batch]), 1) for a in range(0, len(x), batch)]).numpy()
 
 
+def _conditions(ds: Dataset, keep: list[int] | None) -> dict[str, Any]:
+    """``{"conditions": ...}`` the training streams cover, or {} for a dataset that records none."""
+    from .card import dataset_conditions
+
+    cond = dataset_conditions(ds.manifest, keep)
+    return {} if cond is None else {"conditions": cond}
+
+
 def _dataset_digest(ds: Dataset) -> str:
     return hashlib.sha256(json.dumps(ds.manifest, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -122,6 +130,9 @@ def train(
                 model = build_model(cfg.arch, width=cfg.width, n_classes=len(CLASSES), **cfg.model_options)
             except (KeyError, TypeError, ValueError) as exc:
                 raise UserError(f"cannot build {cfg.arch!r} at width {cfg.width}: {exc}", source="model") from None
+            if getattr(model, "pool", "all") == "valid" and cfg.window < model.receptive_field:
+                raise UserError(f"valid pooling needs windows of at least the receptive field, "
+                                f"{model.receptive_field} samples (--window {cfg.window})", source="--pool")
             result = _fit(model, cfg, (xtr, ytr), (xva, yva), mean_m, std_m, weights, callbacks)
     finally:
         torch.use_deterministic_algorithms(was_deterministic)
@@ -141,7 +152,8 @@ def train(
         "windows": {"train": int(len(xtr)), "val": int(len(xva))},
         "streams": keep,
         "dataset_sha256_16": _dataset_digest(ds),
-        "dataset_info": {k: ds.manifest.get(k) for k in ("name", "seeds", "robots", "controllers")},
+        "dataset_info": {**{k: ds.manifest.get(k) for k in ("name", "seeds", "robots", "controllers")},
+                         **_conditions(ds, keep)},
         "code_version": code_version(),
         "torch_version": torch.__version__,
     }
