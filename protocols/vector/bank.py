@@ -1,0 +1,250 @@
+"""Array-backed state of every robot's Stage-1 parts: EWMA, neighbour table, event trigger, counter.
+
+A :class:`StackBank` holds, for the N robots of one run, one row per robot of a struct of arrays:
+the smoothed prediction P (N, M), the held state I (N, M) and the neighbour tables as dense robots x
+robots arrays (heard time, held state, its sequence number and arrival time: entry [i, j] is what
+robot i last heard from robot j). The per-robot views below (:class:`BankEwma`, :class:`BankTable`,
+:class:`BankTrigger`) have the API of the per-robot classes (``smoothing.Ewma``,
+``neighbours.NeighbourTable``, ``trigger.EventTrigger``) and the same rules, on their robot's rows.
+
+Robots step at their own (local, jittered) times, so a step stays one robot's: one purge check and one
+copy of its live neighbours' states out of its rows, then the sums, instead of a Python loop over
+neighbour objects and numpy calls per neighbour. Every float is computed by the same IEEE operations
+in the same order as the per-robot classes (tests/test_vector_stacks.py): the sum over neighbours
+runs in ascending id order from 0.0, and each ||x||^2 is x_0 x_0 + x_1 x_1 + ... (what the per-robot
+``d @ d`` computes; the test checks that too). Times are the robot's local seconds, as everywhere in
+``protocols``. The hysteresis counts stay per robot (``HysteresisCounter``, M Python ints): as a numpy
+row the counter step measured 2.3x slower.
+
+Memory: about N^2 (8M + 25) bytes (49 MB at 1000 robots, M = 3); :func:`bank_bytes` tells.
+"""
+
+from __future__ import annotations
+
+from bisect import insort
+
+import numpy as np
+
+from ..smoothing import INITS, SmoothingParams
+from ..trigger import self_disagreement, trigger_fires
+
+
+def bank_bytes(n_robots: int, n_classes: int) -> int:
+    """Bytes a :class:`StackBank` of ``n_robots`` robots and ``n_classes`` classes allocates."""
+    n, m = int(n_robots), int(n_classes)
+    return n * n * (8 * m + 8 + 8 + 8 + 1) + n * m * (8 + 8)
+
+
+class StackBank:
+    """Stage-1 state of ``n_robots`` robots with ``n_classes`` classes, one row per robot."""
+
+    def __init__(self, n_robots: int, n_classes: int):
+        n, m = int(n_robots), int(n_classes)
+        if n < 1 or m < 2:
+            raise ValueError("a bank needs at least 1 robot and 2 classes")
+        self.n_robots, self.n_classes = n, m
+        self.P = np.zeros((n, m))  #: smoothed prediction P_i
+        self.held = np.zeros((n, m))  #: held state I_i (meaningful once the trigger fired)
+        self.heard_s = np.zeros((n, n))  #: [i, j]: when i last heard j (local s of i)
+        self.state = np.zeros((n, n, m))  #: [i, j]: the last held state I_j that i stored
+        self.state_seq = np.zeros((n, n), dtype=np.int64)  #: its sequence number
+        self.state_s = np.zeros((n, n))  #: when i stored it (local s of i)
+        self.has_state = np.zeros((n, n), dtype=bool)  #: i holds a state from j
+
+
+def sum_squares(D: np.ndarray) -> np.ndarray:
+    """Row-wise ||D_k||^2 of a (K, M) array, as D_k0 D_k0 + D_k1 D_k1 + ... in class order."""
+    acc = D[:, 0] * D[:, 0]
+    for c in range(1, D.shape[1]):
+        acc += D[:, c] * D[:, c]
+    return acc
+
+
+class BankEwma:
+    """``smoothing.Ewma`` on robot ``robot``'s row of ``bank.P`` (building it resets the row)."""
+
+    def __init__(self, bank: StackBank, robot: int, p: SmoothingParams):
+        if p.init not in INITS:
+            raise ValueError(f"init must be one of {INITS}, got {p.init!r}")
+        self.n_classes = bank.n_classes
+        self.alpha_start, self.alpha_end = float(p.alpha_start), float(p.alpha_end)
+        self.ramp_steps, self.init = int(p.ramp_steps), p.init
+        self.count = 0
+        self._row = bank.P[robot]
+        self._row[:] = 0.0
+        self._has = p.init == "zero"
+
+    @property
+    def value(self) -> np.ndarray | None:
+        """The smoothed vector P (a copy), or None before the first prediction under init 'first'."""
+        return self._row.copy() if self._has else None
+
+    def alpha(self) -> float:
+        """The alpha the next update will use."""
+        if self.ramp_steps == 0:
+            return self.alpha_end
+        frac = min(self.count / self.ramp_steps, 1.0)
+        return self.alpha_start + (self.alpha_end - self.alpha_start) * frac
+
+    def update(self, p: np.ndarray) -> np.ndarray:
+        """Fold in one prediction ``p`` (shape (M,)) and return the new P (a copy)."""
+        p = np.asarray(p, dtype=float)
+        if p.shape != (self.n_classes,):
+            raise ValueError(f"prediction has shape {p.shape}, expected ({self.n_classes},)")
+        row = self._row
+        if not self._has:
+            row[:] = p
+            self._has = True
+        else:
+            row[:] = row + self.alpha() * (p - row)
+        self.count += 1
+        return row.copy()
+
+
+class BankTable:
+    """``neighbours.NeighbourTable`` on robot ``robot``'s rows of the bank (building it empties them).
+
+    Members (ids with an entry) are kept as a sorted list and a sorted index array, with those that
+    hold a state apart; entries expire exactly when the per-robot table would purge them (at ``live``,
+    ``states``, ``disagreement`` and ``scan``, when ``now - heard_s >= ttl_s``).
+    """
+
+    def __init__(self, bank: StackBank, robot: int, ttl_s: float):
+        if ttl_s <= 0:
+            raise ValueError("neighbour ttl must be > 0 s")
+        self.ttl_s = float(ttl_s)
+        self.robot = int(robot)
+        self._heard = bank.heard_s[robot]
+        self._state = bank.state[robot]
+        self._seq = bank.state_seq[robot]
+        self._state_s = bank.state_s[robot]
+        self._has = bank.has_state[robot]
+        self._has[:] = False
+        self._members: list[int] = []
+        self._set: set[int] = set()
+        self._reindex()
+
+    def _reindex(self) -> None:
+        ids = np.array(self._members, dtype=np.intp)
+        self._idx = ids
+        self._sidx = ids[self._has[ids]] if ids.size else ids
+        self._live = tuple(self._members)
+
+    def heard(self, now: float, sender: int) -> None:
+        """Record that ``sender`` was heard at ``now``."""
+        if sender in self._set:
+            if now > self._heard[sender]:
+                self._heard[sender] = now
+            return
+        self._set.add(sender)
+        insort(self._members, sender)
+        self._heard[sender] = now
+        self._has[sender] = False
+        self._reindex()
+
+    def offer_state(self, now: float, sender: int, seq: int, state) -> bool:
+        """Store ``state`` (I_j, M values) unless a newer one from ``sender`` is held; True if stored."""
+        self.heard(now, sender)
+        had = bool(self._has[sender])
+        if not had or seq > self._seq[sender] or now - self._state_s[sender] >= self.ttl_s:
+            self._state[sender] = state
+            self._seq[sender] = int(seq)
+            self._state_s[sender] = now
+            if not had:
+                self._has[sender] = True
+                self._reindex()
+            return True
+        return False
+
+    def _purge(self, now: float) -> None:
+        idx = self._idx
+        if idx.size and now - float(self._heard[idx].min()) >= self.ttl_s:
+            dead = set(idx[(now - self._heard[idx]) >= self.ttl_s].tolist())
+            self._has[list(dead)] = False
+            self._set -= dead
+            self._members = [j for j in self._members if j not in dead]
+            self._reindex()
+
+    def scan(self, now: float) -> tuple[tuple[int, ...], np.ndarray]:
+        """Purge, then (live ids sorted, (K, M) held states of the live neighbours that sent one, by id)."""
+        self._purge(now)
+        return self._live, self._state[self._sidx]
+
+    def live(self, now: float) -> list[int]:
+        """Ids heard within ``ttl_s`` seconds, sorted."""
+        self._purge(now)
+        return list(self._live)
+
+    def states(self, now: float) -> dict[int, np.ndarray]:
+        """Last held state of every live neighbour that has sent one (copies)."""
+        self._purge(now)
+        return {j: self._state[j].copy() for j in self._sidx.tolist()}
+
+    def disagreement(self, now: float, own: np.ndarray | None) -> float:
+        """n_i = sum over live neighbours of ||own - I_j||^2 (0 when ``own`` is None or nobody is known)."""
+        self._purge(now)
+        return 0.0 if own is None else total_disagreement(own, self._state[self._sidx])
+
+    def clear(self) -> None:
+        self._has[:] = False
+        self._members, self._set = [], set()
+        self._reindex()
+
+
+def total_disagreement(own: np.ndarray, states: np.ndarray) -> float:
+    """sum_k ||own - states_k||^2 over the rows of ``states`` (K, M), in row order from 0.0, each
+    ||x||^2 as x_0 x_0 + x_1 x_1 + ... (as ``NeighbourTable.disagreement``). The rows come out of the
+    bank in one copy; the arithmetic is on Python floats, which for the few neighbours a robot has
+    (K ~ 6, M = 3) costs a quarter of the same operations as numpy calls (measured)."""
+    total = 0.0
+    if len(states):
+        o = own.tolist()
+        if len(o) == 3:
+            o0, o1, o2 = o
+            for s0, s1, s2 in states.tolist():
+                d0, d1, d2 = o0 - s0, o1 - s1, o2 - s2
+                total += d0 * d0 + d1 * d1 + d2 * d2
+        else:
+            for row in states.tolist():
+                d = o[0] - row[0]
+                acc = d * d
+                for c in range(1, len(o)):
+                    d = o[c] - row[c]
+                    acc += d * d
+                total += acc
+    return total
+
+
+class BankTrigger:
+    """``trigger.EventTrigger`` holding I_i in robot ``robot``'s row of ``bank.held``."""
+
+    def __init__(self, bank: StackBank, robot: int, sigma: float = 0.02211, min_interval_s: float = 0.0):
+        if sigma < 0:
+            raise ValueError("sigma must be >= 0")
+        if min_interval_s < 0:
+            raise ValueError("min_interval_s must be >= 0")
+        self.sigma = float(sigma)
+        self.min_interval_s = float(min_interval_s)
+        self._row = bank.held[robot]
+        self._row[:] = 0.0
+        self.held: np.ndarray | None = None  #: the row once the trigger fired, else None
+        self.last_fire_s: float | None = None
+        self.last_E = 0.0
+        self.last_n = 0.0
+
+    def decide(self, now: float, P: np.ndarray, n: float, has_neighbours: bool) -> bool:
+        """Evaluate the rule at local time ``now``; on a trigger, I_i becomes a copy of ``P``."""
+        self.last_n = float(n)
+        if self.held is None:
+            self.last_E = float("inf")
+            fire = True
+        else:
+            self.last_E = self_disagreement(P, self.held)
+            fire = trigger_fires(self.last_E, n, self.sigma, has_neighbours=has_neighbours)
+        if fire and self.last_fire_s is not None and now - self.last_fire_s < self.min_interval_s:
+            fire = False
+        if fire:
+            self._row[:] = P
+            self.held = self._row
+            self.last_fire_s = float(now)
+        return fire

@@ -1,0 +1,136 @@
+"""The Sample-and-Hold stacks (SampleHold, PureSH, ESB, ESI) on a :class:`~.bank.StackBank`.
+
+Each class here is its per-robot stack (a subclass: same Stage 2, same actions, same messages) whose
+EWMA, neighbour table and event trigger are the bank's rows for its robot, and whose Stage-1 step is
+one pass over those rows (:class:`BankSampleHoldStage1`). Equal to the per-robot
+stacks event for event (tests/test_vector_stacks.py); the simulator uses them for these built-in
+stacks (``syncsbc.pipeline.build``).
+
+Build them with ``vector_factory(config, n_robots, n_classes)`` (None for any other stack), or as
+``VectorESB(robot_id, n_classes, bank=bank, **components)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from ..base import Protocol
+from ..belief.sample_hold import SampleHoldBelief, SampleHoldStage1
+from ..belief.stage import Stage1Step
+from ..registry import DEFAULT_RULES, DEFAULT_STACK, _as_dict, resolve
+from ..stacks import ESB, ESI, PureSH
+from ..stage1 import BeliefStack, SampleHold
+from .bank import BankEwma, BankTable, BankTrigger, StackBank, total_disagreement
+
+
+class FastSampleHoldBelief(SampleHoldBelief):
+    """The Sample-and-Hold counter rule, its verdict on Python floats (``verdict``'s rule: w is the
+    first index of the maximum, as ``np.argmax``; I is finite)."""
+
+    def update(self, I: np.ndarray, n_i: float) -> tuple[bool, ...]:
+        values = I.tolist()
+        top = max(values)
+        qualifies = top >= self.tau and n_i <= self.rho
+        fails = (not qualifies) and (top < self.tau_off or n_i > self.rho_off)
+        return self.counter.step(values.index(top), qualifies, fails)
+
+
+class BankSampleHoldStage1(SampleHoldStage1):
+    """``SampleHoldStage1`` on the bank: one scan of the robot's neighbour rows per step (n_i before
+    the sample, and after it only when the trigger fired: otherwise I_i and the states are unchanged)."""
+
+    def __init__(self, n_classes, params, table: BankTable, *, etc=False, bank: StackBank, robot: int):
+        super(SampleHoldStage1, self).__init__(n_classes, params, table, etc=etc)
+        t, r = params.trigger, params.belief
+        self.trigger = BankTrigger(bank, robot, t.sigma, t.min_interval_s)
+        self.rule = FastSampleHoldBelief(self.n_classes, r.tau, r.rho, r.hyst, r.tau_off, r.rho_off)
+        self.n_i = 0.0
+
+    def on_step(self, now: float, P: np.ndarray | None) -> Stage1Step:
+        self.fired = False
+        live, states = self.table.scan(now)
+        self.live = live
+        b = None
+        trigger = self.trigger
+        if P is not None:
+            held = trigger.held
+            n_before = 0.0 if held is None else total_disagreement(held, states)
+            self.fired = trigger.decide(now, P, n_before, has_neighbours=len(states) > 0)
+            self.n_i = total_disagreement(trigger.held, states) if self.fired else n_before
+            b = self.rule.update(trigger.held, self.n_i)
+        return Stage1Step(trigger.held is not None and (self.fired or not self.etc), b)
+
+
+class Banked(BeliefStack):
+    """Mixin for a Sample-and-Hold ``BeliefStack``: its EWMA, table and Stage 1 live in ``bank``
+    (keyword ``bank``; the robot's rows are reset at construction and at every Started)."""
+
+    STAGE1 = SampleHoldStage1
+
+    def __init__(self, robot_id: int, n_classes: int, *, bank: StackBank, **components: Any):
+        if int(n_classes) != bank.n_classes or not 0 <= int(robot_id) < bank.n_robots:
+            raise ValueError(f"robot {robot_id} with {n_classes} classes does not fit a bank of "
+                             f"{bank.n_robots} robots x {bank.n_classes} classes")
+        self.bank = bank
+        super().__init__(robot_id, n_classes, **components)
+
+    def _init_components(self, now: float) -> None:
+        p, r = self.params, self.robot_id
+        self.ewma = BankEwma(self.bank, r, p.smoothing)
+        self.table = BankTable(self.bank, r, p.consensus.neighbour_ttl_s)
+        super()._init_components(now)
+
+    def make_stage1(self) -> BankSampleHoldStage1:
+        return BankSampleHoldStage1(self.n_classes, self.params, self.table, etc=self.ETC,
+                                    bank=self.bank, robot=self.robot_id)
+
+
+class VectorSampleHold(Banked, SampleHold):
+    """``SampleHold`` on a bank."""
+
+
+class VectorPureSH(Banked, PureSH):
+    """``PureSH`` on a bank."""
+
+
+class VectorESB(Banked, ESB):
+    """``ESB`` on a bank."""
+
+
+class VectorESI(Banked, ESI):
+    """``ESI`` on a bank."""
+
+
+#: per-robot built-in stack -> its bank-backed twin
+VECTOR_STACKS: dict[type[Protocol], type[Banked]] = {
+    SampleHold: VectorSampleHold,
+    PureSH: VectorPureSH,
+    ESB: VectorESB,
+    ESI: VectorESI,
+}
+
+
+def vector_factory(config: Mapping[str, Any] | Any, n_robots: int, n_classes: int) -> Callable[[int], Protocol] | None:
+    """``factory(robot)`` building robot ``robot``'s bank-backed stack (all on one new bank), as
+    ``make_stack(config, robot, n_classes)`` would build the per-robot one; None when ``config`` names
+    a stack with no bank-backed twin (a user ``module:Class``, the authors' rules, a Stage-1 rule other
+    than Sample-and-Hold)."""
+    data = _as_dict(config)
+    name = str(data.pop("stack", DEFAULT_STACK))
+    rules = str(data.pop("rules", DEFAULT_RULES))
+    extra = dict(data.pop("params", None) or {})
+    if ":" in name or rules != DEFAULT_RULES:
+        return None
+    cls = VECTOR_STACKS.get(resolve(name, rules))
+    if cls is None:
+        return None
+    bank = StackBank(n_robots, n_classes)
+    kwargs = {**data, **extra}
+
+    def factory(robot: int) -> Protocol:
+        return cls(int(robot), int(n_classes), bank=bank, **kwargs)
+
+    factory.bank = bank  # type: ignore[attr-defined]
+    return factory

@@ -1,0 +1,250 @@
+"""The array-backed Sample-and-Hold stacks (syncsbc.protocols.vector) equal the per-robot ones.
+
+Random traces (hypothesis) drive both implementations of SampleHold, PureSH, ESB and ESI through the
+same harness - predictions, deliveries over a changing graph with loss, delay (reordering) and
+duplicates, late boots, clock offsets and drift, crashes and restarts with and without state - and
+every event each robot handled must give the same actions (messages, timers, beliefs) at the same
+local times and the same view afterwards, float for float. Plus the neighbour table alone against
+``NeighbourTable``, the ||x||^2 the bank computes against the per-robot ``d @ d``, and the simulator's
+choice of implementation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from syncsbc.net.faults import CrashEvent
+from syncsbc.pipeline.build import stack_factory
+from syncsbc.protocols import ESB, PredictionReady, Started, make_stack
+from syncsbc.protocols.neighbours import NeighbourTable
+from syncsbc.protocols.vector import VectorESB, StackBank, vector_factory
+from syncsbc.protocols.vector.bank import BankTable, sum_squares
+from syncsbc.testing import Harness
+from syncsbc.testing.graphs import ScriptedGraph, StaticGraph
+from syncsbc.testing.network import GraphNetwork
+
+M = 3
+STACKS = ("sample_hold", "pure_sh", "esb", "esi")
+
+
+def exact(x):
+    """A comparable form of ``x`` in which floats compare bit for bit (hex) and arrays keep their dtype."""
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return type(x).__name__, tuple((f.name, exact(getattr(x, f.name))) for f in dataclasses.fields(x))
+    if isinstance(x, np.ndarray):
+        return "array", str(x.dtype), exact(x.tolist())
+    if isinstance(x, np.generic):
+        return "np", exact(x.item())
+    if isinstance(x, float):
+        return float.hex(x)
+    if isinstance(x, (list, tuple)):
+        return type(x).__name__, tuple(exact(v) for v in x)
+    if isinstance(x, (set, frozenset)):
+        return "set", tuple(sorted(exact(v) for v in x))
+    if isinstance(x, dict):
+        return "dict", tuple((k, exact(v)) for k, v in x.items())
+    return x
+
+
+class CrashingNetwork(GraphNetwork):
+    """A graph network that also crashes and restarts robots (the harness applies its events)."""
+
+    def __init__(self, graph, crash_events, **kw):
+        super().__init__(graph, **kw)
+        self.crash_events = list(crash_events)
+
+    def set_crashed(self, robot: int, crashed: bool) -> None:
+        pass  # a crashed host hears nothing and sends nothing
+
+
+def predictions(seed: int, n_classes: int, switch_s: float):
+    """Seeded probability vectors: peaked on class 1, then class 2 from ``switch_s``, sometimes none."""
+
+    def predict(robot: int, t: float):
+        rng = np.random.default_rng([seed, robot, int(round(t * 1000))])
+        if rng.random() < 0.1:
+            return None
+        logits = 0.6 * rng.standard_normal(n_classes)
+        logits[1 if t < switch_s else 2] += 2.5 * rng.random()
+        e = np.exp(logits - logits.max())
+        return e / e.sum()
+
+    return predict
+
+
+def run_trace(factory, spec: dict) -> list:
+    """Every event every robot handled (robot, local t, event, actions, view after), in order, exactly."""
+    n = spec["n"]
+    log: list = []
+
+    def observe(robot, local, event, actions, before, after):
+        log.append(exact((robot, local, event, actions, after)))
+
+    net = CrashingNetwork(spec["graph"], spec["crashes"], loss=spec["loss"], jitter_s=spec["jitter_s"],
+                          delay_s=0.002, duplicate=spec["duplicate"], seed=spec["seed"])
+    h = Harness([factory(i) for i in range(n)], net, predictions=predictions(spec["seed"], M, spec["switch_s"]),
+                prediction_period_s=spec["period_s"], start_s=spec["start_s"], clock_offset_s=spec["offset_s"],
+                clock_drift_ppm=spec["drift_ppm"], factory=factory, observer=observe)
+    trace = h.run(spec["until_s"])
+    log.append(exact([v for v in trace.views]))
+    return log
+
+
+@st.composite
+def specs(draw):
+    n = draw(st.integers(2, 6))
+    pairs = [(a, b) for a in range(n) for b in range(a + 1, n)]
+    edges = st.lists(st.sampled_from(pairs), max_size=len(pairs), unique=True)
+    first = StaticGraph(n, tuple(draw(edges)))
+    spans = [(0.0, first)]
+    if draw(st.booleans()):  # the graph changes: some neighbours fall silent and expire
+        spans.append((draw(st.floats(3.0, 12.0)), StaticGraph(n, tuple(draw(edges)))))
+    crashes = []
+    for robot in draw(st.lists(st.integers(0, n - 1), max_size=2, unique=True)):
+        down = draw(st.floats(2.0, 10.0))
+        crashes.append(CrashEvent(down, robot, True, False))
+        crashes.append(CrashEvent(down + draw(st.floats(0.1, 4.0)), robot, False, draw(st.booleans())))
+    crashes.sort(key=lambda ev: ev.time_s)
+    components = {
+        "consensus": {"step_s": draw(st.sampled_from([0.5, 0.3])),
+                      "neighbour_ttl_s": draw(st.sampled_from([3.0, 1.0, 0.7]))},
+        "smoothing": {"init": draw(st.sampled_from(["zero", "first"])),
+                      "ramp_steps": draw(st.sampled_from([150, 5, 0]))},
+        "trigger": {"sigma": draw(st.sampled_from([0.02211, 0.0, 0.5])),
+                    "min_interval_s": draw(st.sampled_from([0.0, 0.0, 1.2]))},
+        "belief": {"hyst": draw(st.integers(1, 5)), "tau": draw(st.sampled_from([0.616, 0.45]))},
+    }
+    return {
+        "stack": draw(st.sampled_from(STACKS)),
+        "components": components,
+        "n": n,
+        "graph": ScriptedGraph(tuple(spans)),
+        "crashes": crashes,
+        "loss": draw(st.sampled_from([0.0, 0.2, 0.5])),
+        "jitter_s": draw(st.sampled_from([0.0, 0.05, 0.4])),
+        "duplicate": draw(st.sampled_from([0.0, 0.2])),
+        "seed": draw(st.integers(0, 2**16)),
+        "switch_s": draw(st.floats(4.0, 14.0)),
+        "period_s": draw(st.sampled_from([0.5, 1.4, 0.37])),
+        "start_s": draw(st.lists(st.floats(0.0, 6.0), min_size=n, max_size=n)),
+        "offset_s": draw(st.lists(st.floats(-1.0, 1.0), min_size=n, max_size=n)),
+        "drift_ppm": draw(st.lists(st.sampled_from([0.0, 50.0, -200.0]), min_size=n, max_size=n)),
+        "until_s": 16.0,
+    }
+
+
+@given(specs())
+def test_random_traces_are_identical(spec):
+    config = {"stack": spec["stack"], **spec["components"]}
+    per_robot = run_trace(lambda robot: make_stack(config, robot, M), spec)
+    vector = run_trace(vector_factory(config, spec["n"], M), spec)
+    assert len(vector) == len(per_robot)
+    for i, (a, b) in enumerate(zip(per_robot, vector)):
+        assert a == b, f"event {i} of {len(per_robot)} differs"
+
+
+@pytest.mark.parametrize("stack", STACKS)
+def test_a_busy_swarm_is_identical(stack):
+    """A denser, longer run per stack, with every kind of fault at once (a fixed trace)."""
+    n = 8
+    spec = {
+        "n": n, "graph": ScriptedGraph(((0.0, StaticGraph(n, tuple((a, b) for a in range(n) for b in range(a + 1, n)))),
+                                        (12.0, StaticGraph(n, tuple((i, i + 1) for i in range(n - 1)))))),
+        "crashes": [CrashEvent(5.0, 2, True, False), CrashEvent(7.0, 2, False, False),
+                    CrashEvent(9.0, 5, True, False), CrashEvent(9.4, 5, False, True)],
+        "loss": 0.2, "jitter_s": 0.1, "duplicate": 0.1, "seed": 3, "switch_s": 14.0, "period_s": 0.5,
+        "start_s": [0.07 * i for i in range(n)], "offset_s": [0.1 * i for i in range(n)],
+        "drift_ppm": [30.0 * i for i in range(n)], "until_s": 30.0,
+    }
+    config = {"stack": stack}
+    per_robot = run_trace(lambda robot: make_stack(config, robot, M), spec)
+    assert per_robot == run_trace(vector_factory(config, n, M), spec)
+    assert len(per_robot) > 1500
+
+
+# --------------------------------------------------------------------------- the neighbour table alone
+
+table_ops = st.one_of(
+    st.tuples(st.just("heard"), st.floats(0.0, 0.8), st.integers(0, 5)),
+    st.tuples(st.just("offer"), st.floats(0.0, 0.8), st.integers(0, 5), st.integers(0, 6),
+              st.lists(st.floats(0.0, 1.0), min_size=M, max_size=M)),
+    st.tuples(st.just("live"), st.floats(0.0, 0.8)),
+    st.tuples(st.just("states"), st.floats(0.0, 0.8)),
+    st.tuples(st.just("disagreement"), st.floats(0.0, 0.8), st.lists(st.floats(0.0, 1.0), min_size=M, max_size=M)),
+    st.tuples(st.just("clear"), st.just(0.0)),
+)
+
+
+@given(st.lists(table_ops, max_size=60))
+def test_bank_table_equals_neighbour_table(ops):
+    ref = NeighbourTable(1.0)
+    bank = StackBank(7, M)
+    table = BankTable(bank, 6, 1.0)
+    now = 0.0
+    for op in ops:
+        now += op[1]
+        kind = op[0]
+        if kind == "heard":
+            ref.heard(now, op[2])
+            table.heard(now, op[2])
+        elif kind == "offer":
+            assert ref.offer_state(now, op[2], op[3], op[4]) == table.offer_state(now, op[2], op[3], op[4])
+        elif kind == "live":
+            assert ref.live(now) == table.live(now)
+        elif kind == "states":
+            assert exact(ref.states(now)) == exact(table.states(now))
+        elif kind == "disagreement":
+            own = np.array(op[2])
+            assert float.hex(ref.disagreement(now, own)) == float.hex(table.disagreement(now, own))
+        else:
+            ref.clear()
+            table.clear()
+    assert ref.live(now) == table.live(now)
+
+
+@pytest.mark.parametrize("m", range(2, 9))
+def test_sum_of_squares_is_the_per_robot_dot(m):
+    """NeighbourTable sums float(d @ d) per neighbour; the bank sums d_0 d_0 + d_1 d_1 + ... row-wise.
+    They agree bit for bit only if this BLAS's dot adds in class order without fused multiply-adds."""
+    rng = np.random.default_rng(m)
+    D = rng.random((4000, m)) - rng.random((4000, m)) * rng.random((4000, 1))
+    ours = sum_squares(D)
+    assert all(float(d @ d) == x for d, x in zip(D, ours.tolist()))
+
+
+# --------------------------------------------------------------------------- who runs what
+
+
+def test_the_simulator_uses_the_bank_for_builtin_stacks_only(monkeypatch):
+    monkeypatch.delenv("SYNCSBC_STACKS", raising=False)
+    for name in STACKS:
+        factory = stack_factory({"stack": name}, 4, M)
+        assert factory.bank is not None and isinstance(factory(0), type(make_stack({"stack": name}, 0, M)))
+    assert isinstance(stack_factory({"stack": "esb"}, 4, M)(1), VectorESB)
+    for config in ({"stack": "averaging"}, {"stack": "entropy"}, {"stack": "esb", "rules": "authors"},
+                   {"stack": "syncsbc.protocols.examples.esb_entropy:EntropyESB"}):
+        factory = stack_factory(config, 4, M)
+        assert factory.bank is None and vector_factory(config, 4, M) is None
+    assert type(stack_factory({"stack": "esb"}, 4, M, "per-robot")(0)) is ESB
+    monkeypatch.setenv("SYNCSBC_STACKS", "per-robot")
+    assert type(stack_factory({"stack": "esb"}, 4, M)(0)) is ESB
+    with pytest.raises(ValueError, match="stacks must be one of"):
+        stack_factory({"stack": "esb"}, 4, M, "fast")
+
+
+def test_robots_own_their_rows_and_a_fresh_instance_resets_them():
+    factory = vector_factory({"stack": "esb", "smoothing": {"init": "first"}}, 3, M)
+    a, b = factory(0), factory(1)
+    p = np.array([0.2, 0.7, 0.1])
+    for robot in (a, b):
+        robot.handle(0.0, Started())
+    a.handle(0.1, PredictionReady(p))
+    assert np.array_equal(factory.bank.P[0], p) and b.ewma.value is None
+    factory(0)  # robot 0 built anew (a restart without state) empties its own rows only
+    assert not factory.bank.P[0].any()
+    b.handle(0.2, PredictionReady(p))
+    assert np.array_equal(b.view().P, p)
