@@ -7,11 +7,18 @@ boot times (stream ``boot``). It hands them to :class:`~.onboard.Onboard` as por
 kernel's views it needs: the SimPy environment, robot positions (for the medium), the ground truth
 (for the oracle classifier), the behavior schedule's switch callback and the kernel's ``halted``
 mask; and it registers the Onboard as a listener of the kernel's sensor reads.
+
+Stacks: a built-in Sample-and-Hold stack (sample_hold, pure_sh, esb, esi; our rules) runs on one
+array-backed ``StackBank`` for all robots (``syncsbc.protocols.vector``: the same rules, bit-equal,
+fewer Python calls per step); any other stack (a ``module:Class``, the authors' rules, another Stage-1
+rule), or a bank over ``MAX_BANK_BYTES``, runs the per-robot classes. ``stacks="per-robot"`` (or the
+environment variable ``SYNCSBC_STACKS=per-robot``) forces the per-robot classes, for debugging.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+import os
+from typing import Any, Callable
 
 import numpy as np
 
@@ -22,10 +29,37 @@ from ..net.journal import MessageJournal
 from ..net.medium import Medium
 from ..protocols.base import Message
 from ..protocols.registry import make_stack
+from ..protocols.vector import bank_bytes, vector_factory
 from ..scenario import Scenario
 from ..sim.kernel import Kernel
 from .beliefs import BeliefLog
 from .onboard import Onboard
+
+
+#: Environment variable choosing the simulator's stacks: "auto" (the default) or "per-robot".
+STACKS_ENV = "SYNCSBC_STACKS"
+STACK_MODES = ("auto", "per-robot")
+#: The largest bank of array-backed stacks the simulator allocates, bytes (N^2 (8M + 25)).
+MAX_BANK_BYTES = 256 * 2**20
+
+
+def stack_factory(protocol, n_robots: int, n_classes: int, stacks: str | None = None) -> Callable[[int], Any]:
+    """``factory(robot)`` building each robot's stack of ``protocol`` (a scenario's section): on one
+    shared ``StackBank`` where ``stacks`` (default: ``$SYNCSBC_STACKS`` or "auto") allows it and the
+    stack has a bank-backed twin, else per robot (``make_stack``). The factory's ``bank`` is the bank or None."""
+    mode = stacks if stacks is not None else os.environ.get(STACKS_ENV, "auto")
+    if mode not in STACK_MODES:
+        raise ValueError(f"stacks must be one of {', '.join(STACK_MODES)}, got {mode!r}")
+    if mode == "auto" and bank_bytes(n_robots, n_classes) <= MAX_BANK_BYTES:
+        factory = vector_factory(protocol, n_robots, n_classes)
+        if factory is not None:
+            return factory
+
+    def per_robot(robot: int):
+        return make_stack(protocol, robot, n_classes)
+
+    per_robot.bank = None  # type: ignore[attr-defined]
+    return per_robot
 
 
 def runs_protocol(scenario: Scenario) -> bool:
@@ -48,10 +82,12 @@ def truth_port(kernel: Kernel, classes: tuple[str, ...]) -> Callable[[np.ndarray
     return truth
 
 
-def build_onboard(scenario: Scenario, kernel: Kernel, journal: MessageJournal | None = None) -> Onboard:
+def build_onboard(scenario: Scenario, kernel: Kernel, journal: MessageJournal | None = None,
+                  stacks: str | None = None) -> Onboard:
     """The classifier, protocol stacks, fault timeline and radio of all robots of ``kernel``'s run,
     attached to it (its sensor reads feed the classifier, a crash halts the robot's motors). ``journal``:
-    the medium's message journal (a streaming one); a new in-memory one by default."""
+    the medium's message journal (a streaming one); a new in-memory one by default. ``stacks``: "auto"
+    or "per-robot" (:func:`stack_factory`)."""
     sc = scenario
     n = kernel.n
     streams = kernel.streams
@@ -64,10 +100,8 @@ def build_onboard(scenario: Scenario, kernel: Kernel, journal: MessageJournal | 
     classifier = make_window_classifier(sc.classifier, n, sc.sensor.rate_hz, streams.generator("classifier"))
     m = len(CLASSES)
 
-    def new_stack(robot: int):
-        return make_stack(sc.protocol, robot, m)
-
-    stacks = [new_stack(i) for i in range(n)]
+    new_stack = stack_factory(sc.protocol, n, m, stacks)
+    robots = [new_stack(i) for i in range(n)]
     faults = FaultTimeline(sc.faults, n, streams)
     w, h = kernel.world.width_m, kernel.world.height_m
     walls = [((0, 0), (w, 0)), ((w, 0), (w, h)), ((w, h), (0, h)), ((0, h), (0, 0))]
@@ -86,7 +120,7 @@ def build_onboard(scenario: Scenario, kernel: Kernel, journal: MessageJournal | 
         env=kernel.env,
         classes=CLASSES,
         classifier=classifier,
-        stacks=stacks,
+        stacks=robots,
         new_stack=new_stack,
         medium=medium,
         faults=faults,
