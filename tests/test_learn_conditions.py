@@ -131,3 +131,28 @@ def test_datagen_ranges_then_train_writes_the_card_the_warning_reads(tmp_path, c
     assert [p.split(" (")[0] for p in check_scenario(far)[1]] == [f"arena 2.6 x {cond['arena_h_m'][0]:.3g} m"]
     code, _, err = _cli(["datagen", str(tmp_path / "x"), "--robots", "4:x"], capsys)
     assert code == 2 and "LOW:HIGH" in err
+
+
+def test_evaluate_groups_by_a_recorded_condition(tmp_path, monkeypatch, capsys):
+    from syncsbc.learn.checkpoint import make_header, save_checkpoint
+    from syncsbc.learn.dataset import save_dataset
+    from syncsbc.learn.models import build_model
+
+    monkeypatch.setattr("syncsbc.pipeline.simulation.simulate", _fake_simulate([]))
+    data = save_dataset(generate(DatagenConfig(**{**RANGED, "duration_s": 60})), tmp_path / "ds")
+    import torch
+
+    torch.manual_seed(0)
+    m = build_model("tcn", width=8).eval()
+    h = make_header(m, window=10, stride=5, sample_rate_hz=10.0, mean_m=1.0, std_m=0.6, training={})
+    model = str(save_checkpoint(tmp_path / "m.safetensors", m, h))
+    code, out, err = _cli(["evaluate", model, str(data), "--split", "all", "--group-by", "n_robots",
+                           "--json", str(tmp_path / "e.json")], capsys)
+    assert code == 0, err
+    body = json.loads((tmp_path / "e.json").read_text())
+    sizes = sorted({e["n_robots"] for e in json.loads((data / "manifest.json").read_text())["episodes"]})
+    assert [g["n_robots"] for g in body["groups"]] == sizes  # numeric order
+    assert sum(g["windows"] for g in body["groups"]) == body["windows"]
+    assert sum(g["accuracy"] * g["windows"] for g in body["groups"]) == pytest.approx(body["accuracy"] * body["windows"])
+    code, _, err = _cli(["evaluate", model, str(data), "--group-by", "colour"], capsys)
+    assert code == 2 and "no stream record has the key 'colour'" in err

@@ -87,6 +87,33 @@ def _ints(text: str | None, name: str) -> list[int] | None:
         raise UserError(f"{text!r} is not a comma-separated list of integers", source=name) from None
 
 
+def _groups(clf, ds, split: str, stride: int | None, keep: list[int] | None, key: str) -> list[dict]:
+    """Metrics per value of stream record ``key`` (streams without windows in the split are left out)."""
+    from ..learn.evaluate import evaluate
+
+    recs = ds.manifest.get("streams", [])
+    ids = range(len(recs)) if keep is None else keep
+    if not any(key in recs[i] for i in ids):
+        held = ", ".join(sorted(recs[0])) if recs else "nothing"
+        raise UserError(f"no stream record has the key {key!r}; records hold {held}", source="--group-by")
+    by: dict = {}
+    for i in ids:
+        by.setdefault(json.dumps(recs[i].get(key)), []).append(i)
+    out = []
+    def order(kv):
+        v = json.loads(kv[0])
+        number = isinstance(v, (int, float)) and not isinstance(v, bool)
+        return (v is None, not number, v if number else 0, kv[0])
+
+    for value, streams in sorted(by.items(), key=order):
+        if not len(ds.windows(split, clf.window, stride or clf.stride, streams)[1]):
+            continue
+        m = evaluate(clf, ds, split, stride=stride, streams=streams)
+        out.append({key: json.loads(value), "streams": len(streams), "windows": m.windows, "accuracy": m.accuracy,
+                    "macro_f1": m.macro_f1, "confusion": m.confusion})
+    return out
+
+
 def _conditions(clf, model: str, path: Path, *, stride, controllers, seeds, duration, only, out) -> None:
     """``syncsbc evaluate MODEL --conditions FILE``: the generalisation table (syncsbc.pipeline.generalisation)."""
     from rich.table import Table
@@ -239,6 +266,8 @@ def register(app: typer.Typer) -> None:
         robots: str = typer.Option(None, help="Score only these swarm sizes."),
         variants_only: bool = typer.Option(False, "--variants-only", help="Score only seeded controller variants."),
         json_out: Path = typer.Option(None, "--json", help="Also write the metrics as JSON here."),
+        group_by: str = typer.Option(None, "--group-by", help="Also score per value of this stream record key "
+                                     "(e.g. n_robots, placement, arena_w_m, controller)."),
         conditions: Path = typer.Option(None, "--conditions", help="Generalisation benchmark: a YAML of held-out "
                                         "conditions (e.g. scenarios/conditions/generalisation.yaml), each simulated "
                                         "afresh and scored."),
@@ -252,9 +281,10 @@ def register(app: typer.Typer) -> None:
         from ..learn.inference import load_classifier
 
         if conditions is not None:
-            if data is not None or robots or variants_only or json_out or split != "test":
+            if data is not None or robots or variants_only or json_out or group_by or split != "test":
                 raise UserError("--conditions simulates its own episodes: give no DATA, --split, --robots, "
-                                "--variants-only or --json (the table goes to --out)", source="--conditions")
+                                "--variants-only, --group-by or --json (the table goes to --out)",
+                                source="--conditions")
             _conditions(load_classifier(model), model, conditions, stride=stride, controllers=_csv(controllers),
                         seeds=_ints(seeds, "--seeds"), duration=duration, only=_csv(only), out=out)
             return
@@ -275,8 +305,9 @@ def register(app: typer.Typer) -> None:
         if abs(ds.sample_rate_hz - clf.sample_rate_hz) > 0.05 * clf.sample_rate_hz:
             raise UserError(f"dataset sampled at {ds.sample_rate_hz:g} Hz, model trained at "
                             f"{clf.sample_rate_hz:g} Hz", source=str(data))
-        m = evaluate(clf, ds, split, stride=stride,
-                     streams=_stream_filter(ds, _csv(controllers), _ints(robots, "--robots"), variants_only))
+        keep = _stream_filter(ds, _csv(controllers), _ints(robots, "--robots"), variants_only)
+        m = evaluate(clf, ds, split, stride=stride, streams=keep)
+        groups = _groups(clf, ds, split, stride, keep, group_by) if group_by else None
         console = Console()
         console.print(f"{split}: {m.windows} windows of {clf.window} samples  accuracy {m.accuracy:.4f}  "
                       f"macro F1 {m.macro_f1:.4f}  Brier {m.brier:.4f}  ECE({ECE_BINS} bins) {m.ece:.4f}",
@@ -288,9 +319,18 @@ def register(app: typer.Typer) -> None:
         for c, row in zip(CLASSES, m.confusion):
             table.add_row(c, *map(str, row))
         console.print(table)
+        if groups:
+            gt = Table(title=f"per {group_by}")
+            for col in (group_by, "windows", "accuracy", "macro F1"):
+                gt.add_column(col, justify="right")
+            for g in groups:
+                gt.add_row(str(g[group_by]), str(g["windows"]), f"{g['accuracy']:.4f}", f"{g['macro_f1']:.4f}")
+            console.print(gt)
         if json_out:
-            json_out.write_text(json.dumps({"model": model, "data": str(data), "split": split, **m.as_dict()},
-                                           indent=2) + "\n")
+            body = {"model": model, "data": str(data), "split": split, **m.as_dict()}
+            if groups:
+                body["groups"] = groups
+            json_out.write_text(json.dumps(body, indent=2) + "\n")
 
     @app.command("compare-models")
     def compare_cmd(
