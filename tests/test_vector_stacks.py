@@ -22,7 +22,8 @@ from syncsbc.pipeline.build import stack_factory
 from syncsbc.protocols import ESB, PredictionReady, Started, make_stack
 from syncsbc.protocols.neighbours import NeighbourTable
 from syncsbc.protocols.vector import VectorESB, StackBank, vector_factory
-from syncsbc.protocols.vector.bank import BankTable, sum_squares
+from syncsbc.protocols.trigger import self_disagreement
+from syncsbc.protocols.vector.bank import BankTable, squared_distance, sum_squares, total_disagreement
 from syncsbc.testing import Harness
 from syncsbc.testing.graphs import ScriptedGraph, StaticGraph
 from syncsbc.testing.network import GraphNetwork
@@ -211,9 +212,17 @@ def test_sum_of_squares_is_the_per_robot_dot(m):
     """NeighbourTable sums float(d @ d) per neighbour; the bank sums d_0 d_0 + d_1 d_1 + ... row-wise.
     They agree bit for bit only if this BLAS's dot adds in class order without fused multiply-adds."""
     rng = np.random.default_rng(m)
-    D = rng.random((4000, m)) - rng.random((4000, m)) * rng.random((4000, 1))
+    A, B = rng.random((4000, m)), rng.random((4000, m)) * rng.random((4000, 1))
+    D = A - B
     ours = sum_squares(D)
     assert all(float(d @ d) == x for d, x in zip(D, ours.tolist()))
+    assert all(self_disagreement(a, b) == squared_distance(a, b) for a, b in zip(A, B))
+    own, states = A[0], B[:9]
+    per_robot = 0.0
+    for state in states:
+        d = own - state
+        per_robot += float(d @ d)
+    assert per_robot == total_disagreement(own, states)
 
 
 # --------------------------------------------------------------------------- who runs what

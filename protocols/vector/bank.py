@@ -1,9 +1,10 @@
 """Array-backed state of every robot's Stage-1 parts: EWMA, neighbour table, event trigger, counter.
 
 A :class:`StackBank` holds, for the N robots of one run, one row per robot of a struct of arrays:
-the smoothed prediction P (N, M), the held state I (N, M) and the neighbour tables as dense robots x
-robots arrays (heard time, held state, its sequence number and arrival time: entry [i, j] is what
-robot i last heard from robot j). The per-robot views below (:class:`BankEwma`, :class:`BankTable`,
+the smoothed prediction P (N, M), the held state I (N, M) and the held states of the neighbour
+tables as a dense robots x robots x M array (entry [i, j] is the state I_j robot i last stored from
+robot j; the bookkeeping beside it, heard time, sequence number and arrival time, is a few Python
+numbers per neighbour that every message updates, kept in each robot's table). The per-robot views below (:class:`BankEwma`, :class:`BankTable`,
 :class:`BankTrigger`) have the API of the per-robot classes (``smoothing.Ewma``,
 ``neighbours.NeighbourTable``, ``trigger.EventTrigger``) and the same rules, on their robot's rows.
 
@@ -16,23 +17,23 @@ runs in ascending id order from 0.0, and each ||x||^2 is x_0 x_0 + x_1 x_1 + ...
 ``protocols``. The hysteresis counts stay per robot (``HysteresisCounter``, M Python ints): as a numpy
 row the counter step measured 2.3x slower.
 
-Memory: about N^2 (8M + 25) bytes (49 MB at 1000 robots, M = 3); :func:`bank_bytes` tells.
+Memory: about 8 M N^2 bytes (24 MB at 1000 robots, M = 3); :func:`bank_bytes` tells.
 """
 
 from __future__ import annotations
 
-from bisect import insort
-
 import numpy as np
 
 from ..smoothing import INITS, SmoothingParams
-from ..trigger import self_disagreement, trigger_fires
+from ..trigger import trigger_fires
+
+_NEVER = float("-inf")
 
 
 def bank_bytes(n_robots: int, n_classes: int) -> int:
     """Bytes a :class:`StackBank` of ``n_robots`` robots and ``n_classes`` classes allocates."""
     n, m = int(n_robots), int(n_classes)
-    return n * n * (8 * m + 8 + 8 + 8 + 1) + n * m * (8 + 8)
+    return n * n * 8 * m + n * m * (8 + 8)
 
 
 class StackBank:
@@ -45,11 +46,7 @@ class StackBank:
         self.n_robots, self.n_classes = n, m
         self.P = np.zeros((n, m))  #: smoothed prediction P_i
         self.held = np.zeros((n, m))  #: held state I_i (meaningful once the trigger fired)
-        self.heard_s = np.zeros((n, n))  #: [i, j]: when i last heard j (local s of i)
         self.state = np.zeros((n, n, m))  #: [i, j]: the last held state I_j that i stored
-        self.state_seq = np.zeros((n, n), dtype=np.int64)  #: its sequence number
-        self.state_s = np.zeros((n, n))  #: when i stored it (local s of i)
-        self.has_state = np.zeros((n, n), dtype=bool)  #: i holds a state from j
 
 
 def sum_squares(D: np.ndarray) -> np.ndarray:
@@ -102,11 +99,14 @@ class BankEwma:
 
 
 class BankTable:
-    """``neighbours.NeighbourTable`` on robot ``robot``'s rows of the bank (building it empties them).
+    """``neighbours.NeighbourTable`` whose held states are robot ``robot``'s rows of ``bank.state``.
 
-    Members (ids with an entry) are kept as a sorted list and a sorted index array, with those that
-    hold a state apart; entries expire exactly when the per-robot table would purge them (at ``live``,
-    ``states``, ``disagreement`` and ``scan``, when ``now - heard_s >= ttl_s``).
+    Per neighbour it keeps [heard_s, seq, state_s] (as ``Neighbour``: seq -1 and state_s -inf until a
+    state arrives) in a dict, which a message updates in a few Python operations; the states live in
+    the bank, so a step copies its live neighbours' states out in one indexing. Members are kept
+    sorted, with the ids holding a state as an index array; entries expire exactly when the per-robot
+    table would purge them (at ``live``, ``states``, ``disagreement`` and ``scan``, when
+    ``now - heard_s >= ttl_s``).
     """
 
     def __init__(self, bank: StackBank, robot: int, ttl_s: float):
@@ -114,55 +114,43 @@ class BankTable:
             raise ValueError("neighbour ttl must be > 0 s")
         self.ttl_s = float(ttl_s)
         self.robot = int(robot)
-        self._heard = bank.heard_s[robot]
         self._state = bank.state[robot]
-        self._seq = bank.state_seq[robot]
-        self._state_s = bank.state_s[robot]
-        self._has = bank.has_state[robot]
-        self._has[:] = False
-        self._members: list[int] = []
-        self._set: set[int] = set()
+        self._entries: dict[int, list] = {}
         self._reindex()
 
     def _reindex(self) -> None:
-        ids = np.array(self._members, dtype=np.intp)
-        self._idx = ids
-        self._sidx = ids[self._has[ids]] if ids.size else ids
-        self._live = tuple(self._members)
+        members = sorted(self._entries)
+        self._live = tuple(members)
+        self._sidx = np.array([j for j in members if self._entries[j][2] > _NEVER], dtype=np.intp)
 
     def heard(self, now: float, sender: int) -> None:
         """Record that ``sender`` was heard at ``now``."""
-        if sender in self._set:
-            if now > self._heard[sender]:
-                self._heard[sender] = now
-            return
-        self._set.add(sender)
-        insort(self._members, sender)
-        self._heard[sender] = now
-        self._has[sender] = False
-        self._reindex()
+        entry = self._entries.get(sender)
+        if entry is None:
+            self._entries[sender] = [now, -1, _NEVER]
+            self._reindex()
+        elif now > entry[0]:
+            entry[0] = now
 
     def offer_state(self, now: float, sender: int, seq: int, state) -> bool:
         """Store ``state`` (I_j, M values) unless a newer one from ``sender`` is held; True if stored."""
         self.heard(now, sender)
-        had = bool(self._has[sender])
-        if not had or seq > self._seq[sender] or now - self._state_s[sender] >= self.ttl_s:
+        entry = self._entries[sender]
+        if seq > entry[1] or now - entry[2] >= self.ttl_s:
             self._state[sender] = state
-            self._seq[sender] = int(seq)
-            self._state_s[sender] = now
-            if not had:
-                self._has[sender] = True
+            first = entry[2] == _NEVER
+            entry[1], entry[2] = int(seq), now
+            if first:
                 self._reindex()
             return True
         return False
 
     def _purge(self, now: float) -> None:
-        idx = self._idx
-        if idx.size and now - float(self._heard[idx].min()) >= self.ttl_s:
-            dead = set(idx[(now - self._heard[idx]) >= self.ttl_s].tolist())
-            self._has[list(dead)] = False
-            self._set -= dead
-            self._members = [j for j in self._members if j not in dead]
+        ttl = self.ttl_s
+        dead = [j for j, e in self._entries.items() if now - e[0] >= ttl]
+        if dead:
+            for j in dead:
+                del self._entries[j]
             self._reindex()
 
     def scan(self, now: float) -> tuple[tuple[int, ...], np.ndarray]:
@@ -186,8 +174,7 @@ class BankTable:
         return 0.0 if own is None else total_disagreement(own, self._state[self._sidx])
 
     def clear(self) -> None:
-        self._has[:] = False
-        self._members, self._set = [], set()
+        self._entries.clear()
         self._reindex()
 
 
@@ -215,6 +202,15 @@ def total_disagreement(own: np.ndarray, states: np.ndarray) -> float:
     return total
 
 
+def squared_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """||a - b||^2 as d_0 d_0 + d_1 d_1 + ... on Python floats (``trigger.self_disagreement``'s value)."""
+    acc = 0.0
+    for x, y in zip(a.tolist(), b.tolist()):
+        d = x - y
+        acc += d * d
+    return acc
+
+
 class BankTrigger:
     """``trigger.EventTrigger`` holding I_i in robot ``robot``'s row of ``bank.held``."""
 
@@ -239,7 +235,7 @@ class BankTrigger:
             self.last_E = float("inf")
             fire = True
         else:
-            self.last_E = self_disagreement(P, self.held)
+            self.last_E = squared_distance(P, self.held)
             fire = trigger_fires(self.last_E, n, self.sigma, has_neighbours=has_neighbours)
         if fire and self.last_fire_s is not None and now - self.last_fire_s < self.min_interval_s:
             fire = False

@@ -39,7 +39,7 @@ from .onboard import Onboard
 #: Environment variable choosing the simulator's stacks: "auto" (the default) or "per-robot".
 STACKS_ENV = "SYNCSBC_STACKS"
 STACK_MODES = ("auto", "per-robot")
-#: The largest bank of array-backed stacks the simulator allocates, bytes (N^2 (8M + 25)).
+#: The largest bank of array-backed stacks the simulator allocates, bytes (about 8 M N^2: 3300 robots at M = 3).
 MAX_BANK_BYTES = 256 * 2**20
 
 
