@@ -33,7 +33,7 @@ import shutil
 from array import array
 from itertools import chain
 from pathlib import Path
-from typing import IO, Callable, Iterator
+from typing import IO, Callable, Iterator, NamedTuple
 
 import numpy as np
 
@@ -63,20 +63,48 @@ Row = tuple[float, str, int, str, int, int | None, int, float | None, str | None
 Entry = tuple[float, int, int, tuple[int, ...], bool]  #: (t_s, code, msg_id, receivers, dup); () on sends
 
 
+#: An entry's key packs its message id, event code and duplicate flag into one integer (see ``key``).
+KEY_SHIFT = 5
+
+
+def key(mid: int, code: int, dup: bool = False) -> int:
+    """The packed key of an entry: ``mid << KEY_SHIFT | code << 1 | dup`` (codes are below 16)."""
+    return mid << KEY_SHIFT | code << 1 | int(dup)
+
+
+class Appenders(NamedTuple):
+    """The journal's pending columns as bound appends, for the medium's hot path (each one C call and no
+    new tracked object, so recording adds nothing for the garbage collector to walk).
+
+    A send: ``t(t_s); key(mid << KEY_SHIFT); sender(i); nbytes(b); kind(k)`` with ``mid = len(senders)``
+    before the append. A delivery or drop: ``t(t_s); key(...); receivers(tuple)``. Then ``journal.compact()``
+    every ``CHUNK_ENTRIES`` sends, or when convenient."""
+
+    t: Callable[[float], None]
+    key: Callable[[int], None]
+    receivers: Callable[[tuple[int, ...]], None]
+    sender: Callable[[int], None]
+    nbytes: Callable[[int], None]
+    kind: Callable[[str], None]
+    senders: array  #: per message id its sender: ``len(senders)`` is the next message id
+
+
 class _Chunk:
     """Compacted entries: per entry t_s, code, msg_id, dup and its receiver count (0 on sends); the
     receivers of all entries, flat."""
 
     __slots__ = ("t", "code", "mid", "dup", "count", "receiver")
 
-    def __init__(self, entries: list[Entry]):
-        t, code, mid, receivers, dup = zip(*entries)  # columns as tuples, transposed in C
-        self.t = np.array(t, dtype=float)
-        self.code = np.array(code, dtype=np.int8)
-        self.mid = np.array(mid, dtype=np.int64)
-        self.dup = np.array(dup, dtype=bool)
-        self.count = np.array(list(map(len, receivers)), dtype=np.int32)
-        self.receiver = np.array(list(chain.from_iterable(receivers)), dtype=np.int32)
+    def __init__(self, t: array, keys: array, receivers: list[tuple[int, ...]]):
+        self.t = np.frombuffer(t, dtype=float).copy()
+        k = np.frombuffer(keys, dtype=np.int64)
+        self.code = ((k >> 1) & 15).astype(np.int8)
+        self.mid = k >> KEY_SHIFT
+        self.dup = (k & 1).astype(bool)
+        count = np.zeros(len(k), dtype=np.int32)
+        count[self.code != SEND] = np.fromiter(map(len, receivers), dtype=np.int32, count=len(receivers))
+        self.count = count
+        self.receiver = np.fromiter(chain.from_iterable(receivers), dtype=np.int32, count=int(count.sum()))
 
     def rows(self) -> np.ndarray:
         """Rows of each entry: its receivers, or 1 for a send."""
@@ -98,19 +126,21 @@ class MessageJournal:
     ``close()`` (or ``write_csv`` with that path) when the run is over."""
 
     def __init__(self, stream: str | Path | None = None) -> None:
-        self._pending: list[Entry] = []
-        self._pending_msgs: list[tuple[float, int, str, int]] = []
+        # Pending entries, as columns: time (s), packed key, receivers (non-send entries only).
+        self._t = array("d")
+        self._k = array("q")
+        self._r: list[tuple[int, ...]] = []
+        self._pending_kinds: list[str] = []  # kind of each message not yet compacted
         self._chunks: list[_Chunk] = []
-        self._sends = 0  # sends since the last compaction
-        self._n_msgs = 0
-        # Per message, compacted: send time (s), sender, kind code, size (bytes).
+        self._sends = 0  # sends recorded by send() since the last compaction
+        # Per message: send time (s, compacted messages), sender, kind code (compacted), size (bytes).
         self._m_t = array("d")
         self._m_sender = array("q")
         self._m_kind = array("q")
         self._m_bytes = array("q")
         self._kinds: dict[str, int] = {}
         self._names: list[str] = []
-        self._columns: tuple[int, dict[str, np.ndarray]] | None = None
+        self._columns: tuple[tuple[int, int], dict[str, np.ndarray]] | None = None
         self._stream_path: Path | None = None
         self._fh: IO[str] | None = None
         self._csv_kinds: dict[str, str] = {}
@@ -119,75 +149,92 @@ class MessageJournal:
             self._fh = self._stream_path.open("w", newline="", encoding="utf-8")
             self._fh.write(",".join(COLUMNS) + "\n")
 
+    @property
+    def n_messages(self) -> int:
+        """Messages sent so far (the next message id)."""
+        return len(self._m_sender)
+
     def send(self, t: float, sender: int, kind: str, nbytes: int) -> int:
         """Record a broadcast at ``t`` seconds; returns its message id."""
-        mid = self._n_msgs
-        self._n_msgs = mid + 1
-        self._pending_msgs.append((t, sender, kind, nbytes))
-        self._pending.append((t, SEND, mid, (), False))
+        mid = len(self._m_sender)
+        self._t.append(t)
+        self._k.append(mid << KEY_SHIFT)
+        self._m_sender.append(sender)
+        self._m_bytes.append(nbytes)
+        self._pending_kinds.append(kind)
         self._sends += 1
         if self._sends >= CHUNK_ENTRIES:
-            self._compact()
+            self.compact()
         return mid
 
     def record(self, t: float, code: int, mid: int, receivers: tuple[int, ...], dup: bool = False) -> None:
         """Record that the copies of message ``mid`` to ``receivers`` were delivered (DELIVER) or dropped."""
-        self._pending.append((t, code, mid, receivers, dup))
+        self._t.append(t)
+        self._k.append(mid << KEY_SHIFT | code << 1 | int(dup))
+        self._r.append(receivers)
 
-    def appender(self) -> Callable[[Entry], None]:
-        """``append((t_s, code, msg_id, receivers, dup))``: ``record`` as one C call, for the medium's hot path."""
-        return self._pending.append
+    def appenders(self) -> Appenders:
+        """The pending columns' appends (see ``Appenders``), for the medium's hot path."""
+        return Appenders(self._t.append, self._k.append, self._r.append, self._m_sender.append,
+                         self._m_bytes.append, self._pending_kinds.append, self._m_sender)
 
     def __len__(self) -> int:
-        done = sum(int(c.rows().sum()) for c in self._chunks)
-        return done + sum(len(e[3]) if e[1] != SEND else 1 for e in self._pending)
+        self.compact()
+        return sum(int(c.rows().sum()) for c in self._chunks)
 
     # ----------------------------------------------------------------- storage
 
-    def _compact(self) -> None:
-        """Move the pending messages and entries into column chunks (and their lines into the stream)."""
+    def compact(self) -> None:
+        """Move the pending messages and entries into column chunks (and their lines into the stream).
+        Any time is fine: what the journal reads back does not depend on where chunks begin."""
         self._sends = 0
-        msgs = self._pending_msgs
-        if msgs:
-            kinds, names = self._kinds, self._names
-            for m in msgs:
-                if m[2] not in kinds:
-                    kinds[m[2]] = len(names)
-                    names.append(m[2])
-            self._m_t.extend([m[0] for m in msgs])
-            self._m_sender.extend([m[1] for m in msgs])
-            self._m_kind.extend([kinds[m[2]] for m in msgs])
-            self._m_bytes.extend([m[3] for m in msgs])
-            self._pending_msgs = []
-        if not self._pending:
+        kinds = self._pending_kinds
+        if kinds:
+            codes, names = self._kinds, self._names
+            out = []
+            for kind in kinds:
+                c = codes.get(kind)
+                if c is None:
+                    c = codes[kind] = len(names)
+                    names.append(kind)
+                out.append(c)
+            self._m_kind.extend(out)
+            kinds.clear()  # the same list: appenders() stay bound to it
+        if not self._t:
             return
-        entries = self._pending.copy()
-        self._pending.clear()  # the same list: appender() stays bound to it
+        chunk = _Chunk(self._t, self._k, self._r)
+        # Emptied in place: appenders() stay bound to these objects.
+        del self._t[:]
+        del self._k[:]
+        self._r.clear()
+        sends = chunk.code == SEND
+        if sends.any():
+            self._m_t.extend(chunk.t[sends].tolist())
+        self._chunks.append(chunk)
         if self._fh is not None:
-            self._write_lines(self._fh, entries)
-        self._chunks.append(_Chunk(entries))
+            self._write_lines(self._fh, chunk.entries())
+
+    _compact = compact
 
     @property
     def messages(self) -> list[tuple[float, int, str, int]]:
         """Per message id: (t_send_s, sender, kind, bytes)."""
+        self.compact()
         names = self._names
-        done = [(t, s, names[k], b) for t, s, k, b in zip(self._m_t, self._m_sender, self._m_kind, self._m_bytes)]
-        return done + self._pending_msgs
+        return [(t, s, names[k], b) for t, s, k, b in zip(self._m_t, self._m_sender, self._m_kind, self._m_bytes)]
 
     @property
     def entries(self) -> list[Entry]:
         """Every entry (t_s, code, msg_id, receivers, dup) in order; receivers is () on sends."""
-        return [e for c in self._chunks for e in c.entries()] + self._pending
+        self.compact()
+        return [e for c in self._chunks for e in c.entries()]
 
     def _all_entries(self) -> Iterator[Entry]:
+        self.compact()
         for c in self._chunks:
             yield from c.entries()
-        yield from self._pending
 
     def _message(self, mid: int) -> tuple[float, int, str, int]:
-        done = len(self._m_t)
-        if mid >= done:
-            return self._pending_msgs[mid - done]
         return self._m_t[mid], self._m_sender[mid], self._names[self._m_kind[mid]], self._m_bytes[mid]
 
     # ----------------------------------------------------------------- reading
@@ -210,10 +257,10 @@ class MessageJournal:
         """The rows as numpy arrays: t_s, code, msg_id, sender, receiver (-1 on sends), bytes, latency_s (NaN
         unless delivered), dup, kind_code (index into ``kind_names``, a tuple of the message kinds in order
         of first use). Cached until the next record."""
-        key = (self._n_msgs, len(self._chunks), len(self._pending))
+        self.compact()
+        key = (len(self._m_sender), len(self._chunks))
         if self._columns is not None and self._columns[0] == key:
             return self._columns[1]
-        self._compact()
         chunks = self._chunks
         size = np.concatenate([c.rows() for c in chunks]) if chunks else np.zeros(0, np.int32)
 
@@ -243,7 +290,7 @@ class MessageJournal:
             "kind_code": kind[mid],
             "kind_names": tuple(self._names),
         }
-        self._columns = ((self._n_msgs, len(self._chunks), 0), columns)
+        self._columns = (key, columns)
         return columns
 
     # ----------------------------------------------------------------- files
@@ -305,7 +352,7 @@ class MessageJournal:
             for line in reader:
                 t, ev, mid, kind, sender, receiver, nbytes, _lat, reason, dup = line
                 if ev == "send":
-                    if int(mid) != journal._n_msgs:
+                    if int(mid) != journal.n_messages:
                         raise ValueError(f"{path}: message ids out of order at msg_id {mid}")
                     journal.send(float(t), int(sender), kind, int(nbytes))
                 else:

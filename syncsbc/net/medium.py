@@ -40,7 +40,9 @@ from .capacity import Collisions, TxQueues
 from .draws import Draws
 from .faults import FaultTimeline, LinkState
 from .graph import hearing_digraph, radius_graph, squared_distances
+from . import journal as journal_module
 from .journal import (
+    KEY_SHIFT,
     BLACKOUT,
     COLLISION,
     CRASHED,
@@ -60,6 +62,8 @@ from .occlusion import Segment, blocked_by_robots, blocked_by_walls
 _NOT_A_RECEIVER = -1
 _CODE_ORDER = (DELIVER, OUT_OF_RANGE, LOSS, PARTITION, BLACKOUT, COLLISION, QUEUE_FULL, CRASHED, OCCLUDED)
 _CODE_RANK = {code: rank for rank, code in enumerate(_CODE_ORDER)}
+_LOSS_BITS = LOSS << 1  #: a loss entry's key, less the message id
+_DELIVER_BITS = DELIVER << 1  #: a delivery's key, less the message id and duplicate flag
 
 
 class _Arrival(Event):
@@ -139,7 +143,10 @@ class Medium:
         self._copy_pool: list[_Arrival] = []  # fired single-copy arrivals
         # SimPy's heap and event counter: arrivals are pushed as env.schedule pushes them, without its call.
         self._queue, self._eid = env._queue, env._eid
-        self._jot = journal.appender()
+        hot = journal.appenders()
+        self._jt, self._jk, self._jr = hot.t, hot.key, hot.receivers
+        self._jsender, self._jbytes, self._jkind, self._msenders = hot.sender, hot.nbytes, hot.kind, hot.senders
+        self._compact_at = journal.n_messages + journal_module.CHUNK_ENTRIES - 1  # compact after this id's send
         self._draw = self.latency.draw
         #: lean broadcasts schedule one arrival per transmission directly
         self._lean_tx = not self.latency.per_copy and self._dup is None
@@ -175,10 +182,19 @@ class Medium:
 
     def broadcast(self, sender: int, message: Message) -> int:
         """Send ``message`` from ``sender`` now; returns its message id. Outcomes go to the journal."""
-        now = self.env.now
+        now = self.env._now
         nbytes = message.size_bytes()
-        journal = self.journal
-        mid = journal.send(now, sender, message.kind, nbytes)
+        # journal.send inlined: the send entry and the message's columns, appended.
+        mid = len(self._msenders)
+        kb = mid << KEY_SHIFT
+        self._jt(now)
+        self._jk(kb)
+        self._jsender(sender)
+        self._jbytes(nbytes)
+        self._jkind(message.kind)
+        if mid >= self._compact_at:
+            self.journal.compact()
+            self._compact_at = mid + journal_module.CHUNK_ENTRIES
         recv, d2 = self._nbrs.now(sender)
         if not recv:
             return mid
@@ -187,7 +203,9 @@ class Medium:
             # Nothing but loss can stop a copy at send time.
             recv, lost = self.loss.split(sender, recv, [q**0.5 for q in d2] if self.loss.needs_distance else None)
             if lost:
-                self._jot((now, LOSS, mid, tuple(lost), False))
+                self._jt(now)
+                self._jk(kb | _LOSS_BITS)
+                self._jr(tuple(lost))
                 if not recv:
                     return mid
             if not self._lean_tx:
@@ -390,7 +408,9 @@ class Medium:
         mid, message, sender, j, t_send, tx_end = event.payload
         self._copy_pool.append(event)
         if self._n_crashed == 0 and (not self._link_faults or not self._link_state(self.env.now).radio_off):
-            self._jot((self.env.now, DELIVER, mid, (j,), False))
+            self._jt(self.env._now)
+            self._jk(mid << KEY_SHIFT | _DELIVER_BITS)
+            self._jr((j,))
             self._deliver(j, message)
             return
         self._land(mid, message, sender, (j,), None, False, t_send, tx_end)
@@ -403,7 +423,9 @@ class Medium:
             now = self.env._now
             if not self._link_faults or not self._link_state(now).radio_off:
                 mid, message, _, recv, _, dup, _, _ = payload
-                self._jot((now, DELIVER, mid, recv, dup))
+                self._jt(now)
+                self._jk(mid << KEY_SHIFT | _DELIVER_BITS | dup)
+                self._jr(recv)
                 deliver = self._deliver
                 for j in recv:
                     deliver(j, message)
