@@ -17,19 +17,19 @@ from __future__ import annotations
 
 import json
 import time
-from typing import Any
+from typing import Any, Sequence
 
-from .sweep import RunSpec, error_record, spec_record
+from .records import error_record, spec_record
 
 
-def group_key(spec: RunSpec) -> str:
-    """What specs of one lockstep group share: everything that defines the run except its seed."""
+def group_key(spec) -> str:
+    """What the specs (:class:`~.sweep.RunSpec`) of one lockstep group share: all that defines a run but its seed."""
     scenario = {k: v for k, v in spec.scenario.items() if k != "seed"}
     return json.dumps({"scenario": scenario, "overrides": list(spec.overrides), "search": list(spec.search_dirs),
                        "keep": spec.keep_dir is not None}, sort_keys=True, separators=(",", ":"))
 
 
-def lockstep_groups(specs: list[RunSpec], size: int) -> list[tuple[RunSpec, ...]]:
+def lockstep_groups(specs: Sequence[Any], size: int) -> list[tuple[Any, ...]]:
     """``specs`` in groups of at most ``size`` that differ only in seed, ordered by each group's first spec;
     within a group the specs keep their order."""
     if size < 1:
@@ -45,7 +45,7 @@ def lockstep_groups(specs: list[RunSpec], size: int) -> list[tuple[RunSpec, ...]
     return [tuple(group) for group in order]
 
 
-def run_group(specs: tuple[RunSpec, ...] | list[RunSpec], ticks: int = 1) -> list[dict[str, Any]]:
+def run_group(specs: Sequence[Any], ticks: int = 1) -> list[dict[str, Any]]:
     """Simulate the specs of one group in lockstep, ``ticks`` physics ticks at a time; their store records in
     the group's order. A run that raises gets an error record (as :func:`.sweep.run_spec` gives) and the others
     go on. Each record's ``wall_time_s`` is the time spent on that run alone (build, its steps, results,

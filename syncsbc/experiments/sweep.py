@@ -18,14 +18,11 @@ overrides: stable across reruns and machines, which is how a rerun finds what al
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import itertools
 import json
 import math
-import subprocess
 import time
-import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -36,6 +33,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from ..errors import UserError
 from ..scenario import load_scenario, parse_override, yamlio
 from ..scenario.base import check_name
+from .records import code_version, error_record, spec_record
 
 #: Fields of summary.json that depend on the wall clock; everything else is deterministic.
 WALL_CLOCK_FIELDS = ("wall_time_s", "real_time_factor", "wall_s")
@@ -288,23 +286,6 @@ def load_sweep(path: str | Path, extra_overrides: list[str] = ()) -> Sweep:
     )
 
 
-@functools.lru_cache(maxsize=1)
-def code_version() -> str:
-    """``<package version>+g<git commit>[.dirty]`` of the code that runs, or just the version outside git."""
-    from ..core.version import __version__
-
-    here = Path(__file__).resolve().parent
-    try:
-        rev = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=10"], cwd=here,
-                             capture_output=True, text=True, timeout=5)
-    except (OSError, subprocess.SubprocessError):
-        return __version__
-    described = rev.stdout.strip()
-    if rev.returncode != 0 or not described:
-        return __version__
-    return f"{__version__}+g{described.replace('-dirty', '.dirty')}"
-
-
 def run_spec(spec: RunSpec) -> dict[str, Any]:
     """Simulate one spec (in whatever process runs it) and return its store record.
 
@@ -322,24 +303,6 @@ def run_spec(spec: RunSpec) -> dict[str, Any]:
     except Exception as exc:  # reported per run; the sweep goes on
         return error_record(spec, exc)
     return spec_record(spec, result, time.perf_counter() - started)
-
-
-def error_record(spec: RunSpec, exc: Exception) -> dict[str, Any]:
-    """The failure record of a run that raised ``exc`` (call it inside the ``except``: it formats the traceback)."""
-    return {"id": spec.id, "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
-
-
-def spec_record(spec: RunSpec, result, wall_time_s: float) -> dict[str, Any]:
-    """The store record of a finished run: ``result`` its RunResult, ``wall_time_s`` its worker's time, s."""
-    return {
-        "id": spec.id,
-        "overrides": list(spec.overrides),
-        "params": spec.params,
-        "seed": spec.seed,
-        "summary": result.summary.to_json(),
-        "wall_time_s": round(wall_time_s, 6),
-        "code_version": code_version(),
-    }
 
 
 def deterministic(summary: dict[str, Any]) -> dict[str, Any]:
