@@ -14,7 +14,7 @@ from syncsbc.cli import main
 from syncsbc.core.classes import CLASSES
 from syncsbc.errors import UserError
 from syncsbc.learn.checkpoint import make_header, save_checkpoint
-from syncsbc.learn.dataset import split_bounds, window_starts
+from syncsbc.learn.dataset import window_starts
 from syncsbc.learn.models import build_model
 from syncsbc.pipeline.generalisation import load_conditions, run_condition, shipped_path
 
@@ -23,8 +23,8 @@ LEVEL = {"aggregation": 0.2, "cyclic_pursuit": 1.0, "dispersal": 1.8}  # metres,
 
 
 def _windows(samples: int, window: int = 20, stride: int = 10) -> int:
-    """Windows of one stream scored whole (``--split all``): each split segment windowed on its own."""
-    return sum(len(window_starts(b - a, window, stride)) for a, b in split_bounds(samples))
+    """Windows of one held-out stream: the whole stream, not split."""
+    return len(window_starts(samples, window, stride))
 
 
 def _fake_simulate(sc):

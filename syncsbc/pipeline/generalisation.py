@@ -15,7 +15,8 @@ any of the keys below, over the defaults::
 ``duration_s``, ``min_start_s``, ``settle_s``, ``unconverged``, ``variants``, ``variant_scale`` and
 ``variant_seed`` are :class:`~.episodes.DatagenConfig`'s; ``scenario`` a base scenario file (relative to the
 conditions file); ``variants_only`` scores the seeded variants alone; ``stride`` (samples) cuts the windows
-(every window of every stream is scored, as ``--split all``); ``target`` is the accuracy to meet. Each
+(every window of each robot's whole stream is scored: held-out episodes are not split); ``target`` is the
+accuracy to meet. Each
 condition's episodes are simulated (physics only), windowed and scored: accuracy and macro F1 per condition,
 with the target met or short by how much.
 """
@@ -28,6 +29,8 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
+
+import numpy as np
 
 from ..errors import UserError
 
@@ -150,6 +153,20 @@ def _config(h: HeldOut, *, seeds: list[int] | None, duration_s: float | None, co
         raise UserError(f"condition {h.name!r}: {exc}", source="conditions") from None
 
 
+def _whole(ds):
+    """The dataset with each stream as one segment: held-out episodes need no split, so every window of the
+    whole stream is scored (a 70/15/15 split would leave the last 30% of each stream to segments too short
+    for a window)."""
+    from ..learn.dataset import Dataset, Segment
+
+    parts: dict[int, list] = {}
+    for seg in ds.segments:
+        parts.setdefault(seg.stream, []).append(seg)
+    whole = [Segment(np.concatenate([s.samples for s in segs]), segs[0].label, "test", i)
+             for i, segs in sorted(parts.items())]
+    return Dataset(whole, ds.manifest)
+
+
 def run_condition(classifier, h: HeldOut, *, seeds: list[int] | None = None, duration_s: float | None = None,
                   controllers: list[str] | None = None, stride: int | None = None,
                   on_episode: Callable[[int, str], None] | None = None) -> ConditionResult:
@@ -160,14 +177,14 @@ def run_condition(classifier, h: HeldOut, *, seeds: list[int] | None = None, dur
     stride = stride or h.stride or classifier.stride
     cfg = _config(h, seeds=seeds, duration_s=duration_s, controllers=controllers, window=classifier.window,
                   stride=stride)
-    ds = generate(cfg, on_episode=on_episode)
+    ds = _whole(generate(cfg, on_episode=on_episode))
     if abs(ds.sample_rate_hz - classifier.sample_rate_hz) > 0.05 * classifier.sample_rate_hz:
         raise UserError(f"condition {h.name!r} samples at {ds.sample_rate_hz:g} Hz, the model was trained at "
                         f"{classifier.sample_rate_hz:g} Hz", source="conditions")
     keep = [i for i, r in enumerate(ds.manifest["streams"]) if r.get("variant")] if h.variants_only else None
     if keep == []:
         raise UserError(f"condition {h.name!r}: no variant kept its behavior", source="conditions")
-    m = evaluate(classifier, ds, "all", stride=stride, streams=keep)
+    m = evaluate(classifier, ds, "test", stride=stride, streams=keep)
     eps = ds.manifest["episodes"]
     return ConditionResult(h.name, len(eps), sum(1 for e in eps if e["kept"]), m.windows, m.accuracy, m.macro_f1,
                            h.target, m.f1, m.confusion)
