@@ -110,3 +110,27 @@ def test_cli_lockstep_option(tmp_path, capsys):
         main(["sweep", str(path), "--out", str(tmp_path / "other"), "--lockstep", "-1", "--quiet"])
     assert exc.value.code == 2 and "--lockstep" in capsys.readouterr().err
     assert not (tmp_path / "other").exists()
+
+
+def test_a_group_whose_worker_is_always_lost_fails_its_runs_only(tmp_path, monkeypatch):
+    from syncsbc.experiments import lockstep
+    from syncsbc.experiments.executors import MAX_ATTEMPTS, WorkerLost
+
+    path = tmp_path / "s.yaml"
+    path.write_text(f"scenario: {EXAMPLES / 'dispersal-d1.yaml'}\nset: {{duration_s: 1}}\nseeds: 5\n")
+    sweep = load_sweep(path)
+    real, calls = lockstep.run_group, []
+
+    def killer(group, ticks=1):
+        calls.append([s.seed for s in group])
+        if any(s.seed == 2 for s in group):
+            raise WorkerLost("killed")
+        return real(group, ticks)
+
+    monkeypatch.setattr(lockstep, "run_group", killer)
+    with make_executor(1) as ex:
+        outcome = run_sweep(sweep, tmp_path / "store", ex, lockstep=2)
+    assert calls.count([2, 3]) == MAX_ATTEMPTS and [0, 1] in calls and [4] in calls
+    assert sorted(f["id"] for f in outcome.failures) == sorted(s.id for s in sweep.specs if s.seed in (2, 3))
+    assert all("worker lost" in f["error"] for f in outcome.failures)
+    assert sorted(r["seed"] for r in read_records(tmp_path / "store" / "results.jsonl")) == [0, 1, 4]
