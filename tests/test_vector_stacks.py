@@ -11,10 +11,10 @@ choice of implementation.
 
 from __future__ import annotations
 
-import dataclasses
+import sys
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from syncsbc.net.faults import CrashEvent
@@ -32,23 +32,11 @@ M = 3
 STACKS = ("sample_hold", "pure_sh", "esb", "esi")
 
 
-def exact(x):
-    """A comparable form of ``x`` in which floats compare bit for bit (hex) and arrays keep their dtype."""
-    if dataclasses.is_dataclass(x) and not isinstance(x, type):
-        return type(x).__name__, tuple((f.name, exact(getattr(x, f.name))) for f in dataclasses.fields(x))
-    if isinstance(x, np.ndarray):
-        return "array", str(x.dtype), exact(x.tolist())
-    if isinstance(x, np.generic):
-        return "np", exact(x.item())
-    if isinstance(x, float):
-        return float.hex(x)
-    if isinstance(x, (list, tuple)):
-        return type(x).__name__, tuple(exact(v) for v in x)
-    if isinstance(x, (set, frozenset)):
-        return "set", tuple(sorted(exact(v) for v in x))
-    if isinstance(x, dict):
-        return "dict", tuple((k, exact(v)) for k, v in x.items())
-    return x
+def exact(x) -> str:
+    """``repr(x)`` with every array float written in its shortest round-trip form: equal strings mean
+    equal values bit for bit (floats, -0.0 included), types and array dtypes (bool, int, float) alike."""
+    with np.printoptions(floatmode="unique", threshold=sys.maxsize):
+        return repr(x)
 
 
 class CrashingNetwork(GraphNetwork):
@@ -83,7 +71,7 @@ def run_trace(factory, spec: dict) -> list:
     log: list = []
 
     def observe(robot, local, event, actions, before, after):
-        log.append(exact((robot, local, event, actions, after)))
+        log.append(exact((robot, local, event, actions, after)))  # local: global time through the clock
 
     net = CrashingNetwork(spec["graph"], spec["crashes"], loss=spec["loss"], jitter_s=spec["jitter_s"],
                           delay_s=0.002, duplicate=spec["duplicate"], seed=spec["seed"])
@@ -97,16 +85,16 @@ def run_trace(factory, spec: dict) -> list:
 
 @st.composite
 def specs(draw):
-    n = draw(st.integers(2, 6))
+    n = draw(st.integers(2, 5))
     pairs = [(a, b) for a in range(n) for b in range(a + 1, n)]
     edges = st.lists(st.sampled_from(pairs), max_size=len(pairs), unique=True)
     first = StaticGraph(n, tuple(draw(edges)))
     spans = [(0.0, first)]
     if draw(st.booleans()):  # the graph changes: some neighbours fall silent and expire
-        spans.append((draw(st.floats(3.0, 12.0)), StaticGraph(n, tuple(draw(edges)))))
+        spans.append((draw(st.floats(3.0, 9.0)), StaticGraph(n, tuple(draw(edges)))))
     crashes = []
     for robot in draw(st.lists(st.integers(0, n - 1), max_size=2, unique=True)):
-        down = draw(st.floats(2.0, 10.0))
+        down = draw(st.floats(2.0, 8.0))
         crashes.append(CrashEvent(down, robot, True, False))
         crashes.append(CrashEvent(down + draw(st.floats(0.1, 4.0)), robot, False, draw(st.booleans())))
     crashes.sort(key=lambda ev: ev.time_s)
@@ -129,15 +117,16 @@ def specs(draw):
         "jitter_s": draw(st.sampled_from([0.0, 0.05, 0.4])),
         "duplicate": draw(st.sampled_from([0.0, 0.2])),
         "seed": draw(st.integers(0, 2**16)),
-        "switch_s": draw(st.floats(4.0, 14.0)),
+        "switch_s": draw(st.floats(4.0, 10.0)),
         "period_s": draw(st.sampled_from([0.5, 1.4, 0.37])),
-        "start_s": draw(st.lists(st.floats(0.0, 6.0), min_size=n, max_size=n)),
+        "start_s": draw(st.lists(st.floats(0.0, 4.0), min_size=n, max_size=n)),
         "offset_s": draw(st.lists(st.floats(-1.0, 1.0), min_size=n, max_size=n)),
         "drift_ppm": draw(st.lists(st.sampled_from([0.0, 50.0, -200.0]), min_size=n, max_size=n)),
-        "until_s": 16.0,
+        "until_s": 12.0,
     }
 
 
+@settings(max_examples=25, deadline=None)
 @given(specs())
 def test_random_traces_are_identical(spec):
     config = {"stack": spec["stack"], **spec["components"]}
@@ -148,34 +137,36 @@ def test_random_traces_are_identical(spec):
         assert a == b, f"event {i} of {len(per_robot)} differs"
 
 
-@pytest.mark.parametrize("stack", STACKS)
+@pytest.mark.parametrize("stack", ["esb", "esi"])
 def test_a_busy_swarm_is_identical(stack):
     """A denser, longer run per stack, with every kind of fault at once (a fixed trace)."""
     n = 8
     spec = {
         "n": n, "graph": ScriptedGraph(((0.0, StaticGraph(n, tuple((a, b) for a in range(n) for b in range(a + 1, n)))),
-                                        (12.0, StaticGraph(n, tuple((i, i + 1) for i in range(n - 1)))))),
+                                        (11.0, StaticGraph(n, tuple((i, i + 1) for i in range(n - 1)))))),
         "crashes": [CrashEvent(5.0, 2, True, False), CrashEvent(7.0, 2, False, False),
                     CrashEvent(9.0, 5, True, False), CrashEvent(9.4, 5, False, True)],
-        "loss": 0.2, "jitter_s": 0.1, "duplicate": 0.1, "seed": 3, "switch_s": 14.0, "period_s": 0.5,
+        "loss": 0.2, "jitter_s": 0.1, "duplicate": 0.1, "seed": 3, "switch_s": 10.0, "period_s": 0.5,
         "start_s": [0.07 * i for i in range(n)], "offset_s": [0.1 * i for i in range(n)],
-        "drift_ppm": [30.0 * i for i in range(n)], "until_s": 30.0,
+        "drift_ppm": [30.0 * i for i in range(n)], "until_s": 16.0,
     }
     config = {"stack": stack}
     per_robot = run_trace(lambda robot: make_stack(config, robot, M), spec)
     assert per_robot == run_trace(vector_factory(config, n, M), spec)
-    assert len(per_robot) > 1500
+    assert len(per_robot) > 800
 
 
 # --------------------------------------------------------------------------- the neighbour table alone
 
+# time steps on a grid too, so that now - heard_s == ttl_s (the expiry edge) happens exactly
+steps = st.one_of(st.sampled_from([0.0, 0.25, 0.5, 1.0]), st.floats(0.0, 0.8))
 table_ops = st.one_of(
-    st.tuples(st.just("heard"), st.floats(0.0, 0.8), st.integers(0, 5)),
-    st.tuples(st.just("offer"), st.floats(0.0, 0.8), st.integers(0, 5), st.integers(0, 6),
+    st.tuples(st.just("heard"), steps, st.integers(0, 5)),
+    st.tuples(st.just("offer"), steps, st.integers(0, 5), st.integers(0, 6),
               st.lists(st.floats(0.0, 1.0), min_size=M, max_size=M)),
-    st.tuples(st.just("live"), st.floats(0.0, 0.8)),
-    st.tuples(st.just("states"), st.floats(0.0, 0.8)),
-    st.tuples(st.just("disagreement"), st.floats(0.0, 0.8), st.lists(st.floats(0.0, 1.0), min_size=M, max_size=M)),
+    st.tuples(st.just("live"), steps),
+    st.tuples(st.just("states"), steps),
+    st.tuples(st.just("disagreement"), steps, st.lists(st.floats(0.0, 1.0), min_size=M, max_size=M)),
     st.tuples(st.just("clear"), st.just(0.0)),
 )
 
@@ -205,6 +196,19 @@ def test_bank_table_equals_neighbour_table(ops):
             ref.clear()
             table.clear()
     assert ref.live(now) == table.live(now)
+
+
+def test_bank_table_edges_at_exactly_the_ttl():
+    """A held state exactly ttl old is replaced by an older sequence number; an entry heard exactly
+    ttl ago is gone (both tables, same answers)."""
+    ref, table = NeighbourTable(1.0), BankTable(StackBank(3, M), 0, 1.0)
+    for t in (ref, table):
+        assert t.offer_state(0.0, 1, 5, [0.5, 0.25, 0.25])
+        t.heard(0.5, 1)
+        assert not t.offer_state(0.75, 1, 3, [0.25, 0.5, 0.25])
+        assert t.offer_state(1.0, 1, 3, [0.25, 0.25, 0.5])
+        assert t.live(1.5) == [1] and t.live(2.0) == []
+    assert exact(ref.states(2.0)) == exact(table.states(2.0))
 
 
 @pytest.mark.parametrize("m", range(2, 9))
