@@ -18,10 +18,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from syncsbc.net.faults import CrashEvent
-from syncsbc.pipeline.build import stack_factory
+from syncsbc.pipeline.build import MAX_BANK_BYTES, stack_factory
 from syncsbc.protocols import ESB, PredictionReady, Started, make_stack
 from syncsbc.protocols.neighbours import NeighbourTable
-from syncsbc.protocols.vector import VectorESB, StackBank, vector_factory
+from syncsbc.protocols.vector import StackBank, VectorESB, bank_bytes, vector_factory
 from syncsbc.protocols.trigger import self_disagreement
 from syncsbc.protocols.vector.bank import BankTable, squared_distance, sum_squares, total_disagreement
 from syncsbc.testing import Harness
@@ -243,6 +243,7 @@ def test_the_simulator_uses_the_bank_for_builtin_stacks_only(monkeypatch):
         factory = stack_factory(config, 4, M)
         assert factory.bank is None and vector_factory(config, 4, M) is None
     assert type(stack_factory({"stack": "esb"}, 4, M, "per-robot")(0)) is ESB
+    assert bank_bytes(4000, M) > MAX_BANK_BYTES and stack_factory({"stack": "esb"}, 4000, M).bank is None
     monkeypatch.setenv("SYNCSBC_STACKS", "per-robot")
     assert type(stack_factory({"stack": "esb"}, 4, M)(0)) is ESB
     with pytest.raises(ValueError, match="stacks must be one of"):
