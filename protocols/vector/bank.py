@@ -1,12 +1,13 @@
-"""Array-backed state of every robot's Stage-1 parts: EWMA, neighbour table, event trigger, counter.
+"""Array-backed state of every robot's Stage-1 parts: EWMA, neighbour table, event trigger.
 
 A :class:`StackBank` holds, for the N robots of one run, one row per robot of a struct of arrays:
 the smoothed prediction P (N, M), the held state I (N, M) and the held states of the neighbour
 tables as a dense robots x robots x M array (entry [i, j] is the state I_j robot i last stored from
 robot j; the bookkeeping beside it, heard time, sequence number and arrival time, is a few Python
-numbers per neighbour that every message updates, kept in each robot's table). The per-robot views below (:class:`BankEwma`, :class:`BankTable`,
-:class:`BankTrigger`) have the API of the per-robot classes (``smoothing.Ewma``,
-``neighbours.NeighbourTable``, ``trigger.EventTrigger``) and the same rules, on their robot's rows.
+numbers per neighbour that every message updates, kept in each robot's table). The per-robot views
+below (:class:`BankEwma`, :class:`BankTable`, :class:`BankTrigger`) have the API of the per-robot
+classes (``smoothing.Ewma``, ``neighbours.NeighbourTable``, ``trigger.EventTrigger``) and the same
+rules, on their robot's rows.
 
 Robots step at their own (local, jittered) times, so a step stays one robot's: one purge check and one
 copy of its live neighbours' states out of its rows, then the sums, instead of a Python loop over
