@@ -153,6 +153,7 @@ def test_evaluate_groups_by_a_recorded_condition(tmp_path, monkeypatch, capsys):
     sizes = sorted({e["n_robots"] for e in json.loads((data / "manifest.json").read_text())["episodes"]})
     assert [g["n_robots"] for g in body["groups"]] == sizes  # numeric order
     assert sum(g["windows"] for g in body["groups"]) == body["windows"]
-    assert sum(g["accuracy"] * g["windows"] for g in body["groups"]) == pytest.approx(body["accuracy"] * body["windows"])
+    correct = sum(g["accuracy"] * g["windows"] for g in body["groups"])
+    assert correct == pytest.approx(body["accuracy"] * body["windows"])
     code, _, err = _cli(["evaluate", model, str(data), "--group-by", "colour"], capsys)
     assert code == 2 and "no stream record has the key 'colour'" in err

@@ -193,7 +193,8 @@ def _condition_scenario(cfg: DatagenConfig, ctrl: ControllerParams, cond: Condit
     except UserError:
         if cond.placement != "grid":
             raise
-    ovr = tuple(o for o in cond.overrides if not o.startswith("robots.placement=")) + ("robots.placement={kind: random}",)
+    ovr = tuple(o for o in cond.overrides if not o.startswith("robots.placement="))
+    ovr += ("robots.placement={kind: random}",)
     return episode_scenario(cfg, ctrl, cond.n_robots, seed, ovr), "grid does not fit the arena: random"
 
 
@@ -248,7 +249,8 @@ def generate(cfg: DatagenConfig, on_episode: Callable[[int, str], None] | None =
                             streams.append(np.asarray(d)[keep])
                             labels.append(parent.behavior)
                             records.append({k: ep[k] for k in ("episode", "controller", "base_controller", "variant",
-                                                                "seed", "n_robots", "t_gt_s", "start_s", *CONDITION_KEYS)}
+                                                                "seed", "n_robots", "t_gt_s", "start_s",
+                                                                *CONDITION_KEYS)}
                                            | {"robot": robot, "end_s": cfg.duration_s})
                     episodes.append(ep)
                     done += 1
