@@ -7,8 +7,13 @@ robot of a precomputed neighbour list, skip it with probability 0.1 and otherwis
 ``env.timeout(delay)`` with a callback that counts; no geometry, no journal, the same block-buffered
 draws. The receiver callback only counts. Repeats are interleaved and medians reported.
 
+The bare pattern schedules one event per copy in every case, so for the per-copy latency case it is
+the bare one-event-per-copy pattern the issue names, and for the per-transmission cases a stricter
+baseline than one event per message.
+
 Time is the thread's CPU time (``time.thread_time``), not wall time, so that other processes on a
-shared machine do not move the ratio much; cache effects of a busy machine remain.
+shared machine do not move the ratio much; cache effects of a busy machine remain. Each timed run
+starts after a full garbage collection, so that neither side pays for the other's garbage.
 
     python benchmarks/bench_net.py            # all cases, 5 repeats
     python benchmarks/bench_net.py --quick    # short runs, 3 repeats
@@ -20,6 +25,7 @@ the run starts by printing the machine's load average.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import statistics
@@ -132,6 +138,7 @@ def run(case: Case, use_medium: bool) -> tuple[int, float, MessageJournal | None
 
     for i in range(case.n):
         env.process(robot(i))
+    gc.collect()
     t0 = time.thread_time()
     env.run(case.sim_s)
     return count[0], time.thread_time() - t0, journal

@@ -113,3 +113,48 @@ def test_compacted_and_streamed_journal_reads_back_what_was_recorded(chunk, monk
     want = (tmp_path / "plain.csv").read_bytes()
     assert (tmp_path / "messages.csv").read_bytes() == want == (tmp_path / "copy.csv").read_bytes()
     assert MessageJournal.read_csv(tmp_path / "messages.csv").write_csv(tmp_path / "again.csv").read_bytes() == want
+
+
+def test_recording_through_the_appenders_leaves_no_object_for_the_garbage_collector():
+    """Pending entries are array columns plus references to existing receiver tuples: recording a
+    send and its delivery allocates nothing the collector tracks (one tuple per entry did, and its
+    survivors cost a full collection per few thousand messages)."""
+    import gc
+
+    journal = MessageJournal()
+    hot = journal.appenders()
+    recv = (1, 2, 3)
+    gc.collect()
+    gc.disable()
+    try:
+        before = len(gc.get_objects())
+        for k in range(journal_module.CHUNK_ENTRIES - 1):
+            mid = len(hot.senders)
+            hot.t(k * 0.01), hot.key(mid << journal_module.KEY_SHIFT), hot.sender(k % 7), hot.nbytes(16)
+            hot.kind("beacon")
+            hot.t(k * 0.01 + 0.005), hot.key(journal_module.key(mid, 1)), hot.receivers(recv)
+        grown = len(gc.get_objects()) - before
+    finally:
+        gc.enable()
+    assert grown <= 2  # list growth aside: no object per entry
+    columns = journal.columns()
+    assert len(columns["t_s"]) == 4 * (journal_module.CHUNK_ENTRIES - 1)
+    assert columns["receiver"][1:4].tolist() == [1, 2, 3] and columns["msg_id"][-1] == journal_module.CHUNK_ENTRIES - 2
+
+
+def test_lean_per_copy_fifo_forgets_link_times_only_once_they_have_passed():
+    """Latency per copy with FIFO: a sender's per-link times are dropped when all its copies have arrived;
+    a copy sent while an earlier one is in flight is still held behind it on the same link."""
+    network = {"latency": {"model": "uniform", "low_s": 0.0, "high_s": 0.5, "per": "copy"}, "ordering": "fifo"}
+    lean = drive(network, 11, 6, lean=True, moving=False, sends=200)
+    assert lean == drive(network, 11, 6, lean=False, moving=False, sends=200)
+    rows = [r for r in lean[0] if r[1] == "deliver"]
+    sent = {r[2]: r[0] for r in lean[0] if r[1] == "send"}
+    last: dict[tuple[int, int], tuple[int, float]] = {}
+    held = 0
+    for t, _, mid, _, sender, receiver, *_ in rows:
+        prev = last.get((sender, receiver))
+        assert prev is None or prev[0] < mid  # never overtaken on a link
+        held += prev is not None and t == prev[1]
+        last[sender, receiver] = (mid, t)
+    assert held > 0  # some copies really were held (the uniform spread exceeds the send spacing)

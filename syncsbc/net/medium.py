@@ -54,7 +54,7 @@ from .journal import (
     QUEUE_FULL,
     MessageJournal,
 )
-from .models import latency_model, loss_model
+from .models import Bernoulli, latency_model, loss_model
 from .neighbours import Neighbourhoods
 from .occlusion import Segment, blocked_by_robots, blocked_by_walls
 
@@ -130,7 +130,10 @@ class Medium:
         self._walls = walls if config.occlusion.walls and len(walls) else None
         self._fifo = config.ordering == "fifo"
         self._last_tx = [-math.inf] * n
-        self._last_link: dict[int, float] = {}  # sender * n_robots + receiver -> last arrival time
+        # Latency per copy, FIFO: per sender, the last arrival time on each link (receiver -> time) and the
+        # latest arrival on any of its links. Once that has passed, no earlier copy can hold a new one back.
+        self._links: list[dict[int, float]] = [{} for _ in range(n)]
+        self._tx_max = [-math.inf] * n
         self._crashed = [False] * n
         self._n_crashed = 0
         self._crash_times: list[list[float]] = [[] for _ in range(n)]
@@ -150,6 +153,14 @@ class Medium:
         self._draw = self.latency.draw
         #: lean broadcasts schedule one arrival per transmission directly
         self._lean_tx = not self.latency.per_copy and self._dup is None
+        #: lean broadcasts with latency per copy schedule a bare event per copy (``_schedule_copies``)
+        self._lean_copies = self.latency.per_copy and self._dup is None
+        loss = self.loss
+        #: Bernoulli loss with 0 < p < 1, whose split the lean path inlines (None: call ``loss.split``)
+        self._bernoulli_p = loss.p if type(loss) is Bernoulli and 0.0 < loss.p < 1.0 else None
+        self._loss_take = loss._take if self._bernoulli_p is not None else None
+        self._delays = self.latency.delays
+        self._one = [(j,) for j in range(n)]  # each robot's receivers tuple for one copy, shared
         plain = self._mode == "send" and self.collisions is None and self.queues is None
         #: broadcasts need only the loss check when the sender is up and no link fault holds
         self._lean = plain and not self._occlude_robots and self._walls is None
@@ -195,13 +206,28 @@ class Medium:
         if mid >= self._compact_at:
             self.journal.compact()
             self._compact_at = mid + journal_module.CHUNK_ENTRIES
-        recv, d2 = self._nbrs.now(sender)
+        # Neighbourhoods.now inlined: reread positions, redo the cached work only if they changed.
+        nbrs = self._nbrs
+        pos = self._positions()
+        pkey = pos.tobytes()
+        if pkey != nbrs._key:
+            nbrs._changed(pos, pkey)
+        found = nbrs._found.get(sender)
+        recv, d2 = found if found is not None else nbrs.of(sender)
         if not recv:
             return mid
         state = self._link_state(now) if self._link_faults else None
         if self._lean and (state is None or state.quiet) and not self._crashed[sender]:
-            # Nothing but loss can stop a copy at send time.
-            recv, lost = self.loss.split(sender, recv, [q**0.5 for q in d2] if self.loss.needs_distance else None)
+            # Nothing but loss can stop a copy at send time: every receiver's verdict from one block of draws.
+            p = self._bernoulli_p
+            if p is not None:
+                # Bernoulli.split inlined (the same draws, the same verdicts).
+                us = self._loss_take(len(recv))
+                lost = [j for j, u in zip(recv, us) if u < p]
+                if lost:
+                    recv = tuple([j for j, u in zip(recv, us) if u >= p])
+            else:
+                recv, lost = self.loss.split(sender, recv, [q**0.5 for q in d2] if self.loss.needs_distance else None)
             if lost:
                 self._jt(now)
                 self._jk(kb | _LOSS_BITS)
@@ -209,7 +235,10 @@ class Medium:
                 if not recv:
                     return mid
             if not self._lean_tx:
-                self._schedule(now, mid, message, sender, recv, None, now)
+                if self._lean_copies:
+                    self._schedule_copies(now, kb, message, sender, recv, now)
+                else:
+                    self._schedule(now, mid, message, sender, recv, None, now)
                 return mid
             # _schedule_transmission inlined: one arrival for every copy, pushed on SimPy's heap.
             t = now + self._draw()
@@ -349,37 +378,18 @@ class Medium:
             t = self._schedule_transmission(now, mid, message, sender, tuple(recv), verdict, tx_end)
             first = dict.fromkeys(passed, t) if self._dup is not None else None
         elif verdict is None and self._dup is None and self._simple_arrival:
-            # Every copy passed and lands on its own: a lean event per copy, pushed on SimPy's heap.
-            queue, eid, pool, callbacks = self._queue, self._eid, self._copy_pool, self._copy_callbacks
-            last_link, base = self._last_link, sender * self.n_robots
+            # Every copy passed and lands on its own: a lean event per copy.
+            self._schedule_copies(now, mid << KEY_SHIFT, message, sender, recv, tx_end)
             first = None
-            for j, d in zip(recv, latency.delays(sender, recv)):
-                t = tx_end + d
-                if fifo:
-                    prev = last_link.get(base + j, t)
-                    if t < prev:
-                        t = prev
-                delay = t - now
-                if now + delay < t or delay < 0.0:
-                    delay, t = at(now, t)
-                if fifo:
-                    last_link[base + j] = now + delay
-                payload = (mid, message, sender, j, now, tx_end)
-                if pool:
-                    ev = pool.pop()
-                    ev.callbacks = callbacks
-                    ev.payload = payload
-                else:
-                    ev = _Arrival(env, callbacks, payload)
-                heappush(queue, (now + delay, NORMAL, next(eid), ev))
         else:
-            schedule, last_link, base = env.schedule, self._last_link, sender * self.n_robots
+            schedule, links = env.schedule, self._links[sender]
             delays = latency.delays(sender, recv)
             first = {} if self._dup is not None else None
+            top = self._tx_max[sender]
             for k, j in enumerate(recv):
                 t = tx_end + delays[k]
                 if fifo:
-                    prev = last_link.get(base + j, t)
+                    prev = links.get(j, t)
                     if t < prev:
                         t = prev
                 delay = t - now
@@ -388,11 +398,14 @@ class Medium:
                 else:
                     t = now + delay
                 if fifo:
-                    last_link[base + j] = t
+                    links[j] = t
+                    if t > top:
+                        top = t
                 v = None if verdict is None or not verdict[k] else (verdict[k],)
                 schedule(event((mid, message, sender, (j,), v, False, now, tx_end)), NORMAL, delay)
                 if first is not None and v is None:
                     first[j] = t
+            self._tx_max[sender] = top
         if first:
             p = self._dup_p
             for (j, t_first), u in zip(first.items(), self._dup.take(len(first))):
@@ -401,19 +414,63 @@ class Medium:
                     payload = (mid, message, sender, (j,), None, True, now, tx_end)
                     env.schedule(self._event(payload), NORMAL, delay)
 
+    def _schedule_copies(
+        self, now: float, kb: int, message: Message, sender: int, recv: Sequence[int], tx_end: float
+    ) -> None:
+        """One bare event per copy, every copy having passed the send-time checks (latency per copy, no
+        duplicates), pushed on SimPy's heap; ``kb`` is the message's journal key."""
+        queue, eid, pool, callbacks, one = self._queue, self._eid, self._copy_pool, self._copy_callbacks, self._one
+        env, at = self.env, self._at
+        delays = self._delays(sender, recv)
+        fifo = self._fifo
+        fresh = fifo and now >= self._tx_max[sender]  # every earlier copy of this sender has arrived
+        links = self._links[sender]
+        times: list[float] = []
+        top = self._tx_max[sender]
+        for j, d in zip(recv, delays):
+            t = tx_end + d
+            if fifo and not fresh:
+                prev = links.get(j, t)
+                if t < prev:
+                    t = prev
+            delay = t - now
+            if now + delay < t or delay < 0.0:
+                delay, t = at(now, t)
+            t = now + delay
+            payload = (kb, message, j, one[j], sender, now, tx_end)
+            if pool:
+                ev = pool.pop()
+                ev.callbacks = callbacks
+                ev.payload = payload
+            else:
+                ev = _Arrival(env, callbacks, payload)
+            heappush(queue, (t, NORMAL, next(eid), ev))
+            if fresh:
+                times.append(t)
+            elif fifo:
+                links[j] = t
+                if t > top:
+                    top = t
+        if fresh:
+            # The old link times have all passed: they can never hold a copy back again.
+            self._links[sender] = dict(zip(recv, times))
+            self._tx_max[sender] = max(times)
+        elif fifo:
+            self._tx_max[sender] = top
+
     # ----------------------------------------------------------------- delivering
 
     def _arrive_copy(self, event: _Arrival) -> None:
         """One copy that passed every send-time check, on its own event (per-copy latency)."""
-        mid, message, sender, j, t_send, tx_end = event.payload
+        kb, message, j, rj, sender, t_send, tx_end = event.payload
         self._copy_pool.append(event)
-        if self._n_crashed == 0 and (not self._link_faults or not self._link_state(self.env.now).radio_off):
+        if self._n_crashed == 0 and (not self._link_faults or not self._link_state(self.env._now).radio_off):
             self._jt(self.env._now)
-            self._jk(mid << KEY_SHIFT | _DELIVER_BITS)
-            self._jr((j,))
+            self._jk(kb | _DELIVER_BITS)
+            self._jr(rj)
             self._deliver(j, message)
             return
-        self._land(mid, message, sender, (j,), None, False, t_send, tx_end)
+        self._land(kb >> KEY_SHIFT, message, sender, rj, None, False, t_send, tx_end)
 
     def _arrive(self, event: _Arrival) -> None:
         payload = event.payload

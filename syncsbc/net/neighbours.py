@@ -78,8 +78,11 @@ class Neighbourhoods:
         dst = np.concatenate([pairs[:, 1], pairs[:, 0]])
         order = np.lexsort((dst, src))
         src, dst = src[order], dst[order]
-        cuts = np.searchsorted(src, np.arange(1, n))
-        self._cand = [part.tolist() for part in np.split(dst, cuts)]
+        # One list of every candidate, cut per sender in Python (np.split and a tolist per robot cost
+        # several times more at 1000 robots).
+        bounds = [0, *np.searchsorted(src, np.arange(1, n)).tolist(), len(dst)]
+        flat = dst.tolist()
+        self._cand = [flat[a:b] for a, b in zip(bounds, bounds[1:])]
 
     def now(self, sender: int) -> tuple[tuple[int, ...], list[float]]:
         """``refresh()`` then ``of(sender)``: the receivers of ``sender`` at the current positions."""
