@@ -78,7 +78,8 @@ def loop_cpu(mode: str, duration_s: float) -> float:
     from syncsbc.pipeline.simulation import Simulation
 
     os.environ["SYNCSBC_STACKS"] = mode
-    scenario = syncsbc.load_scenario(ROOT / "scenarios/examples/robots-1000.yaml", overrides=[f"duration_s={duration_s}"])
+    path = ROOT / "scenarios/examples/robots-1000.yaml"
+    scenario = syncsbc.load_scenario(path, overrides=[f"duration_s={duration_s}"])
     sim = Simulation(scenario)
     c0 = time.process_time()
     sim.run()
@@ -96,7 +97,8 @@ def main() -> None:
     args = ap.parse_args()
     out: dict = {"load_before": os.getloadavg(), "stacks": [], "loop": None}
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
-    print(f"{'stack':6} {'robots':>6} {'events':>8} {'per-robot cpu/sim s':>20} {'bank cpu/sim s':>15} {'bank/per-robot':>15}")
+    print(f"{'stack':6} {'robots':>6} {'events':>8} {'per-robot cpu/sim s':>20} {'bank cpu/sim s':>15} "
+          f"{'bank/per-robot':>15}")
     for stack in args.stacks.split(","):
         for n in (int(s) for s in args.sizes.split(",")):
             horizon = 30.0 if n <= 100 else 10.0
