@@ -29,7 +29,7 @@ from .belief.stage import Stage1Step
 from .onehot import one_hot, which
 from .stage1 import BeliefStack
 from .stack import STEP
-from .sync.gossip import BooleanGossip, GossipMessage, GossipParams
+from .sync.gossip import BooleanGossip, GossipMessage, GossipParams, memo
 from .sync.ibs import FREE, Ibs, IbsMessage, IbsParams, Lane, merge_lane
 
 GOSSIP_ROLL = "gossip.roll"
@@ -113,6 +113,16 @@ def esb_sync_only_when_quiet(proto, now, before, after, event, actions) -> str |
     return None
 
 
+_GOSSIP_TERMS: dict = {}
+
+
+def _gossip_terms(key) -> tuple[tuple[bool, ...], int, int]:
+    """(bits as bools, classes they assert that b rejects, classes both assert) of (bits, b)."""
+    raw, b = key
+    bits = tuple(bool(x) for x in raw)
+    return bits, sum(1 for z, y in zip(bits, b) if z and not y), sum(1 for z, y in zip(bits, b) if z and y)
+
+
 class ESB(BeliefStack):
     """Event trigger + Sample-and-Hold + Boolean gossip; anomaly by the counter rule.
 
@@ -186,16 +196,16 @@ class ESB(BeliefStack):
         """Count a neighbour's gossip towards the anomaly (once per epoch) and merge it."""
         if not (isinstance(message, GossipMessage) and len(message.bits) == self.n_classes):
             return []
-        bits = tuple(bool(x) for x in message.bits)
-        if message.epoch >= self.gossip.epoch and self._counted.get(message.sender, -1) < message.epoch:
-            self._counted[message.sender] = message.epoch
-            self.anomaly.observe(
-                disagreements=sum(1 for z, b in zip(bits, self.b) if z and not b),
-                agreements=sum(1 for z, b in zip(bits, self.b) if z and b),
-            )
-        adopted, _ = self.gossip.receive(now, message.epoch, bits, self.b)
-        actions: list[Action] = [SetTimer(GOSSIP_ROLL, self.params.gossip.roll_s)] if adopted else []
-        return actions + self._schedule_merge()
+        b = self.b
+        bits, disagreements, agreements = memo(_GOSSIP_TERMS, (message.bits, b), _gossip_terms)
+        epoch = message.epoch
+        if epoch >= self.gossip.epoch and self._counted.get(message.sender, -1) < epoch:
+            self._counted[message.sender] = epoch
+            self.anomaly.observe(disagreements=disagreements, agreements=agreements)
+        adopted, _ = self.gossip.receive(now, epoch, bits, b)
+        if adopted:
+            return [SetTimer(GOSSIP_ROLL, self.params.gossip.roll_s), *self._schedule_merge()]
+        return self._schedule_merge()
 
     def _anomaly(self) -> float:
         return self.anomaly.likelihood
@@ -270,6 +280,11 @@ def esi_sync_only_when_concluded(proto, now, before, after, event, actions) -> s
     return None
 
 
+def _lists_another(members: frozenset[int], me: int) -> bool:
+    """``members - {me}`` is not empty (without building it)."""
+    return len(members) > (1 if me in members else 0)
+
+
 class ESI(BeliefStack):
     """Event trigger + Sample-and-Hold + Integrated Belief Synchronizer; anomaly from the largest lane.
 
@@ -320,7 +335,7 @@ class ESI(BeliefStack):
         lanes changed."""
         self.ibs.step(now, which(self.b), self.stage1.live)
         k = self.ibs.largest()
-        if k is not None and self.ibs.lanes[k].members - {self.robot_id}:
+        if k is not None and _lists_another(self.ibs.lanes[k].members, self.robot_id):
             if self.b[k]:
                 self.anomaly.observe(agreements=1)
             else:

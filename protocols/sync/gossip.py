@@ -45,8 +45,34 @@ class GossipParams:
         check(self)
 
 
-def _and(*vectors: tuple[bool, ...]) -> tuple[bool, ...]:
+_MEMO_MAX = 4096  #: entries a memo below holds at most (M = 3 needs 8 + 64 + 512)
+_AND_MEMO: dict = {}
+
+
+def memo(table: dict, key, compute, limit: int = _MEMO_MAX):
+    """``compute(key)``, remembered in ``table`` (Boolean vectors repeat: M = 3 has 8). Keys that are
+    equal give equal results (a tuple of 1s and 0s equals one of bools, and so do their ANDs), so a
+    hit is what computing would give; an unhashable key is computed each time; a table holding
+    ``limit`` entries is emptied before it takes another."""
+    try:
+        hit = table.get(key)
+    except TypeError:
+        return compute(key)
+    if hit is None:
+        hit = compute(key)
+        if len(table) >= limit:
+            table.clear()
+        table[key] = hit
+    return hit
+
+
+def _and_now(vectors) -> tuple[bool, ...]:
     return tuple(all(v) for v in zip(*vectors))
+
+
+def _and(*vectors: tuple[bool, ...]) -> tuple[bool, ...]:
+    """Element-wise AND (length of the shortest), as bools."""
+    return memo(_AND_MEMO, vectors, _and_now)
 
 
 class BooleanGossip:

@@ -25,6 +25,7 @@ from typing import ClassVar, Iterable
 
 from ..base import Message
 from ..params import check, param
+from .gossip import memo
 from ..wire import EPOCH_BYTES, F32_BYTES, ID_BYTES, SEQ_BYTES
 
 FREE = -1  #: owner value of a free token (sent as 0; robot ids are sent as id + 1)
@@ -60,20 +61,53 @@ class Lane:
         return (self.epoch, self.owner)
 
     def wire(self) -> tuple[int, int, tuple[int, ...]]:
-        return (self.epoch, self.owner, tuple(sorted(self.members)))
+        """(epoch, owner, members sorted); computed once per lane (lanes are immutable)."""
+        w = self.__dict__.get("_wire")
+        if w is None:
+            w = (self.epoch, self.owner, tuple(sorted(self.members)))
+            object.__setattr__(self, "_wire", w)
+        return w
 
     @classmethod
     def from_wire(cls, value: Iterable) -> "Lane":
-        epoch, owner, members = value
-        return cls(int(epoch), int(owner), frozenset(int(m) for m in members))
+        """The lane a wire tuple encodes. Every receiver of a broadcast decodes the same lanes, and a
+        lane is immutable, so ``Lane`` itself hands out one shared instance per recent wire value."""
+        if cls is Lane:
+            return memo(_FROM_WIRE, value, _decode, _FROM_WIRE_MAX)
+        return _decode(value, cls)
+
+
+_FROM_WIRE: dict = {}
+_FROM_WIRE_MAX = 1024  #: decoded lanes remembered (emptied when full)
+
+
+def _decode(value: Iterable, cls: type = Lane) -> Lane:
+    epoch, owner, members = value
+    return cls(int(epoch), int(owner), frozenset(int(m) for m in members))
+
+
+def _differ(x, y) -> bool:
+    """x and y differ as elements of a tuple comparison do (identity, then ==)."""
+    return not (x is y or x == y)
 
 
 def merge_lane(a: Lane, b: Lane) -> Lane:
-    """The greater of ``a`` and ``b`` by (epoch, owner); members united when those are equal."""
-    if a.key > b.key:
-        return a
-    if b.key > a.key:
-        return b
+    """The greater of ``a`` and ``b`` by (epoch, owner); members united when those are equal.
+
+    The comparison is that of the tuples ``a.key`` and ``b.key``, spelt out without building them."""
+    ae, be = a.epoch, b.epoch
+    if _differ(ae, be):
+        if ae > be:
+            return a
+        if be > ae:
+            return b
+    else:
+        ao, bo = a.owner, b.owner
+        if _differ(ao, bo):
+            if ao > bo:
+                return a
+            if bo > ao:
+                return b
     if a.members >= b.members:
         return a
     return Lane(a.epoch, a.owner, a.members | b.members)
@@ -102,8 +136,10 @@ class IbsMessage(Message):
     kind: ClassVar[str] = "ibs"
 
     def size_bytes(self) -> int:
-        lanes = sum(EPOCH_BYTES + ID_BYTES + COUNT_BYTES + ID_BYTES * len(m) for _, _, m in self.lanes)
-        return self.HEADER_BYTES + SEQ_BYTES + F32_BYTES * len(self.state) + lanes
+        lanes = self.lanes
+        members = sum([len(lane[2]) for lane in lanes])
+        fixed = self.HEADER_BYTES + SEQ_BYTES + F32_BYTES * len(self.state)
+        return fixed + (EPOCH_BYTES + ID_BYTES + COUNT_BYTES) * len(lanes) + ID_BYTES * members
 
 
 class Ibs:
@@ -138,15 +174,18 @@ class Ibs:
         changed = False
         for k, theirs in enumerate(lanes):
             mine = self.lanes[k]
-            new = merge_lane(mine, theirs)
-            if new != mine:
+            # merge_lane returns ``mine`` itself when it is not below ``theirs``, so identity tells
+            # whether the lane changed; decoded lanes are shared, so ``theirs is mine`` is common
+            new = mine if theirs is mine else merge_lane(mine, theirs)
+            if new is not mine:
                 self.lanes[k] = new
                 changed = True
-                if new.key != mine.key:
+                if _differ(new.epoch, mine.epoch) or _differ(new.owner, mine.owner):
                     self.key_since[k] = now
-            if k in self.claims and new.owner == self.me and theirs.key == new.key:
+            same_key = new is theirs or not (_differ(new.epoch, theirs.epoch) or _differ(new.owner, theirs.owner))
+            if k in self.claims and new.owner == self.me and same_key:
                 self.acks[k].add(sender)
-            if new != theirs:
+            if new is not theirs and not (same_key and type(new) is type(theirs) and new.members == theirs.members):
                 self.dirty = True  # the sender is behind: tell it
             if theirs.owner == sender and theirs.owner != self.me:
                 last = self._echoed.get((sender, k))
