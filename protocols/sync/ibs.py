@@ -48,9 +48,10 @@ class IbsParams:
         check(self)
 
 
-@dataclass(frozen=True, order=False)
+@dataclass(frozen=True, order=False, slots=True)
 class Lane:
-    """One class's shared state."""
+    """One class's shared state. Immutable, with slots: receivers of one broadcast share its decoded
+    lanes (``from_wire``), and the conformance kit counts only objects with a ``__dict__`` as state."""
 
     epoch: int = 0
     owner: int = FREE
@@ -61,12 +62,7 @@ class Lane:
         return (self.epoch, self.owner)
 
     def wire(self) -> tuple[int, int, tuple[int, ...]]:
-        """(epoch, owner, members sorted); computed once per lane (lanes are immutable)."""
-        w = self.__dict__.get("_wire")
-        if w is None:
-            w = (self.epoch, self.owner, tuple(sorted(self.members)))
-            object.__setattr__(self, "_wire", w)
-        return w
+        return (self.epoch, self.owner, tuple(sorted(self.members)))
 
     @classmethod
     def from_wire(cls, value: Iterable) -> "Lane":
@@ -77,8 +73,14 @@ class Lane:
         return _decode(value, cls)
 
 
+def _key_differs(a: Lane, b: Lane) -> bool:
+    """a.key != b.key, without building the tuples."""
+    ae, be, ao, bo = a.epoch, b.epoch, a.owner, b.owner
+    return not ((ae is be or ae == be) and (ao is bo or ao == bo))
+
+
 _FROM_WIRE: dict = {}
-_FROM_WIRE_MAX = 1024  #: decoded lanes remembered (emptied when full)
+_FROM_WIRE_MAX = 4096  #: decoded lanes remembered (emptied when full)
 
 
 def _decode(value: Iterable, cls: type = Lane) -> Lane:
@@ -86,24 +88,20 @@ def _decode(value: Iterable, cls: type = Lane) -> Lane:
     return cls(int(epoch), int(owner), frozenset(int(m) for m in members))
 
 
-def _differ(x, y) -> bool:
-    """x and y differ as elements of a tuple comparison do (identity, then ==)."""
-    return not (x is y or x == y)
-
-
 def merge_lane(a: Lane, b: Lane) -> Lane:
     """The greater of ``a`` and ``b`` by (epoch, owner); members united when those are equal.
 
-    The comparison is that of the tuples ``a.key`` and ``b.key``, spelt out without building them."""
+    The comparison is that of the tuples ``a.key`` and ``b.key`` (elements equal when identical or
+    ==), spelt out without building them."""
     ae, be = a.epoch, b.epoch
-    if _differ(ae, be):
+    if not (ae is be or ae == be):
         if ae > be:
             return a
         if be > ae:
             return b
     else:
         ao, bo = a.owner, b.owner
-        if _differ(ao, bo):
+        if not (ao is bo or ao == bo):
             if ao > bo:
                 return a
             if bo > ao:
@@ -176,17 +174,23 @@ class Ibs:
             mine = self.lanes[k]
             # merge_lane returns ``mine`` itself when it is not below ``theirs``, so identity tells
             # whether the lane changed; decoded lanes are shared, so ``theirs is mine`` is common
-            new = mine if theirs is mine else merge_lane(mine, theirs)
-            if new is not mine:
-                self.lanes[k] = new
-                changed = True
-                if _differ(new.epoch, mine.epoch) or _differ(new.owner, mine.owner):
-                    self.key_since[k] = now
-            same_key = new is theirs or not (_differ(new.epoch, theirs.epoch) or _differ(new.owner, theirs.owner))
+            if theirs is mine:
+                new, same_key = mine, True
+            else:
+                new = merge_lane(mine, theirs)
+                if new is not mine:
+                    self.lanes[k] = new
+                    changed = True
+                    if _key_differs(new, mine):
+                        self.key_since[k] = now
+                same_key = new is theirs or not _key_differs(new, theirs)
+                if new is not theirs:
+                    if same_key and type(new) is type(theirs) and new.members == theirs.members:
+                        self.lanes[k] = theirs  # equal: keep the shared decoded copy (identity next time)
+                    else:
+                        self.dirty = True  # the sender is behind: tell it
             if k in self.claims and new.owner == self.me and same_key:
                 self.acks[k].add(sender)
-            if new is not theirs and not (same_key and type(new) is type(theirs) and new.members == theirs.members):
-                self.dirty = True  # the sender is behind: tell it
             if theirs.owner == sender and theirs.owner != self.me:
                 last = self._echoed.get((sender, k))
                 if last is None or last[0] != theirs.key or now - last[1] >= self.settle_s:
