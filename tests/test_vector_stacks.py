@@ -262,3 +262,31 @@ def test_robots_own_their_rows_and_a_fresh_instance_resets_them():
     assert not factory.bank.P[0].any()
     b.handle(0.2, PredictionReady(p))
     assert np.array_equal(b.view().P, p)
+
+
+# --------------------------------------------------------------------------- Stage 2's remembered values
+
+
+def test_remembered_gossip_and_and_decoded_lanes_equal_computing_them():
+    """The gossip AND, ESB's received-bits terms and IBS's decoded lanes come from memo tables: a hit
+    must be what computing gives, for bools, ints and numpy bools alike, and an unhashable key works."""
+    from syncsbc.protocols.stacks import _GOSSIP_TERMS, _gossip_terms
+    from syncsbc.protocols.sync import gossip, ibs
+    from syncsbc.protocols.sync.gossip import _and, memo
+    vectors = [(True, False, True), (1, 1, 0), (np.True_, np.False_, np.True_), (0, 0, 0), (False, True, True)]
+    for x in vectors:
+        for y in vectors:
+            assert _and(x, y) == tuple(bool(a) and bool(b) for a, b in zip(x, y))
+            assert all(type(v) is bool for v in _and(x, y))
+            bits, d, a = memo(_GOSSIP_TERMS, (x, y), _gossip_terms)
+            assert bits == tuple(bool(v) for v in x) and all(type(v) is bool for v in bits)
+            assert d == sum(bool(u) and not bool(v) for u, v in zip(x, y))
+            assert a == sum(bool(u) and bool(v) for u, v in zip(x, y))
+    assert _and([True, True], (True, False)) == (True, False)  # a list is not hashable: computed
+    lane = ibs.Lane.from_wire((3, 1, (2, 0)))
+    assert lane == ibs.Lane(3, 1, frozenset({0, 2})) and ibs.Lane.from_wire((3.0, 1, [0, 2])) == lane
+    assert ibs.Lane.from_wire((3, 1, (0, 2))) is ibs.Lane.from_wire((3, 1, (0, 2)))
+    table: dict = {}
+    for k in range(5):
+        assert memo(table, k, lambda v: v * 2, limit=3) == 2 * k and len(table) <= 3
+    assert not hasattr(lane, "__dict__") and gossip.memo is memo
