@@ -78,14 +78,21 @@ class EventTrigger:
             self.last_E = float("inf")
             fire = True
         else:
-            self.last_E = self_disagreement(P, self.held)
+            self.last_E = self._distance(P, self.held)
             fire = trigger_fires(self.last_E, n, self.sigma, has_neighbours=has_neighbours)
         if fire and self.last_fire_s is not None and now - self.last_fire_s < self.min_interval_s:
             fire = False
         if fire:
-            self.held = np.array(P, dtype=float, copy=True)
+            self.held = self._hold(P)
             self.last_fire_s = float(now)
         return fire
+
+    #: E_i of ``P`` against the held state (a subclass may compute the same value another way)
+    _distance = staticmethod(self_disagreement)
+
+    def _hold(self, P: np.ndarray) -> np.ndarray:
+        """The held state I_i after a trigger at ``P``: here a fresh copy."""
+        return np.array(P, dtype=float, copy=True)
 
 
 # --------------------------------------------------------------------------- the held-state message

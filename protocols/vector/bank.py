@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..smoothing import INITS, SmoothingParams
-from ..trigger import trigger_fires
+from ..smoothing import Ewma, SmoothingParams
+from ..trigger import EventTrigger
 
 _NEVER = float("-inf")
 
@@ -58,16 +58,11 @@ def sum_squares(D: np.ndarray) -> np.ndarray:
     return acc
 
 
-class BankEwma:
+class BankEwma(Ewma):
     """``smoothing.Ewma`` on robot ``robot``'s row of ``bank.P`` (building it resets the row)."""
 
     def __init__(self, bank: StackBank, robot: int, p: SmoothingParams):
-        if p.init not in INITS:
-            raise ValueError(f"init must be one of {INITS}, got {p.init!r}")
-        self.n_classes = bank.n_classes
-        self.alpha_start, self.alpha_end = float(p.alpha_start), float(p.alpha_end)
-        self.ramp_steps, self.init = int(p.ramp_steps), p.init
-        self.count = 0
+        super().__init__(bank.n_classes, p.alpha_start, p.alpha_end, p.ramp_steps, p.init)
         self._row = bank.P[robot]
         self._row[:] = 0.0
         self._has = p.init == "zero"
@@ -76,13 +71,6 @@ class BankEwma:
     def value(self) -> np.ndarray | None:
         """The smoothed vector P (a copy), or None before the first prediction under init 'first'."""
         return self._row.copy() if self._has else None
-
-    def alpha(self) -> float:
-        """The alpha the next update will use."""
-        if self.ramp_steps == 0:
-            return self.alpha_end
-        frac = min(self.count / self.ramp_steps, 1.0)
-        return self.alpha_start + (self.alpha_end - self.alpha_start) * frac
 
     def update(self, p: np.ndarray) -> np.ndarray:
         """Fold in one prediction ``p`` (shape (M,)) and return the new P (a copy)."""
@@ -212,36 +200,17 @@ def squared_distance(a: np.ndarray, b: np.ndarray) -> float:
     return acc
 
 
-class BankTrigger:
-    """``trigger.EventTrigger`` holding I_i in robot ``robot``'s row of ``bank.held``."""
+class BankTrigger(EventTrigger):
+    """``trigger.EventTrigger`` holding I_i in robot ``robot``'s row of ``bank.held``, E_i on Python floats."""
+
+    _distance = staticmethod(squared_distance)
 
     def __init__(self, bank: StackBank, robot: int, sigma: float = 0.02211, min_interval_s: float = 0.0):
-        if sigma < 0:
-            raise ValueError("sigma must be >= 0")
-        if min_interval_s < 0:
-            raise ValueError("min_interval_s must be >= 0")
-        self.sigma = float(sigma)
-        self.min_interval_s = float(min_interval_s)
+        super().__init__(sigma, min_interval_s)
         self._row = bank.held[robot]
         self._row[:] = 0.0
-        self.held: np.ndarray | None = None  #: the row once the trigger fired, else None
-        self.last_fire_s: float | None = None
-        self.last_E = 0.0
-        self.last_n = 0.0
 
-    def decide(self, now: float, P: np.ndarray, n: float, has_neighbours: bool) -> bool:
-        """Evaluate the rule at local time ``now``; on a trigger, I_i becomes a copy of ``P``."""
-        self.last_n = float(n)
-        if self.held is None:
-            self.last_E = float("inf")
-            fire = True
-        else:
-            self.last_E = squared_distance(P, self.held)
-            fire = trigger_fires(self.last_E, n, self.sigma, has_neighbours=has_neighbours)
-        if fire and self.last_fire_s is not None and now - self.last_fire_s < self.min_interval_s:
-            fire = False
-        if fire:
-            self._row[:] = P
-            self.held = self._row
-            self.last_fire_s = float(now)
-        return fire
+    def _hold(self, P: np.ndarray) -> np.ndarray:
+        """Copy ``P`` into the robot's row of the bank; that row is the held state."""
+        self._row[:] = P
+        return self._row
