@@ -17,9 +17,9 @@ from syncsbc.scenario.classifier import ClassifierConfig
 torch.set_num_threads(1)
 
 
-def _tcn(window: int, stride: int, seed: int, dilations=(1, 2, 4)) -> Classifier:
+def _tcn(window: int, stride: int, seed: int, dilations=(1, 2, 4), pool: str = "all") -> Classifier:
     torch.manual_seed(seed)
-    m = build_model("tcn", width=8, dilations=dilations).eval()
+    m = build_model("tcn", width=8, dilations=dilations, pool=pool).eval()
     for p in m.parameters():  # larger weights than the init, so every unit and the padding matter
         p.data.mul_(2.0)
     h = make_header(m, window=window, stride=stride, sample_rate_hz=22.0, mean_m=0.7, std_m=0.3, training={})
@@ -43,10 +43,11 @@ def _drive(wc, data: np.ndarray, boot: np.ndarray, resets: dict[int, list[int]])
     return out
 
 
+@pytest.mark.parametrize("pool", ["all", "valid"])  # valid: no padded prefix to recompute (tests/test_learn_pool.py)
 @pytest.mark.parametrize("seed,window,stride", [(0, 40, 5), (1, 33, 7), (2, 29, 1), (3, 40, 13), (4, 30, 45)])
-def test_streaming_equals_windowed(seed, window, stride):
-    clf = _tcn(window, stride, seed)
-    assert TCNStream(clf.model).receptive_field == 29  # 1 + 2 * 2 * (1 + 2 + 4)
+def test_streaming_equals_windowed(seed, window, stride, pool):
+    clf = _tcn(window, stride, seed, pool=pool)
+    assert TCNStream(clf.model).receptive_field == clf.model.receptive_field == 29  # 1 + 2 * 2 * (1 + 2 + 4)
     rng = np.random.default_rng(seed)
     n, steps = 5, 4 * window + 3 * stride
     data = rng.uniform(0.05, 1.8, size=(steps, n)).astype(np.float32)
