@@ -69,3 +69,13 @@ def test_datagen_short_run(tmp_path, capsys):
     assert code == 0 and "1/1 episodes kept" in out
     m = json.loads((tmp_path / "dg" / "manifest.json").read_text())
     assert m["format"] == "syncsbc-dataset" and len(m["streams"]) == 2 and m["code_version"]
+
+
+def test_compare_models_over_seeds(tmp_path, data, capsys):
+    out_dir = tmp_path / "cmp"
+    args = ["compare-models", str(data), "--archs", "tcn", *TINY, "--epochs", "1", "--seeds", "3,4", "--out", str(out_dir)]
+    code, out, _ = _run(args, capsys)
+    assert code == 0 and "| seeds |" in out and " ± " in out
+    assert sorted(p.name for p in (out_dir / "runs").iterdir()) == ["tcn-seed3.json", "tcn-seed4.json"]
+    code, _, err = _run([*args[:-2], "--seeds", "1,1", "--out", str(out_dir)], capsys)
+    assert code == 2 and "--seeds" in err

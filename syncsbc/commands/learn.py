@@ -163,6 +163,8 @@ def register(app: typer.Typer) -> None:
         duration: float = typer.Option(300.0, "--duration", help="Simulated seconds per episode."),
         variants: int = typer.Option(0, help="Seeded parameter variants per controller, in addition to it."),
         variant_scale: float = typer.Option(0.1, help="Relative size of a variant's parameter perturbation."),
+        variant_seed: int = typer.Option(0, help="Seed of the variants' perturbations (the generalisation "
+                                         "benchmark's variants use 0: train on another to hold them out)."),
         settle: float = typer.Option(0.0, "--settle", help="Extra seconds skipped after t_GT."),
         min_start: float = typer.Option(20.0, "--min-start", help="Never keep samples before this time, seconds."),
         unconverged: str = typer.Option("skip", help="Episodes without t_GT: 'skip' or 'keep' (from --min-start)."),
@@ -185,8 +187,8 @@ def register(app: typer.Typer) -> None:
             controllers=_csv(controllers) or [], seeds=_ints(seeds, "--seeds") or [],
             robots=[] if ranged else _ints(robots, "--robots") or [],
             robot_range=_span(robots, "--robots", int) if ranged else None, duration_s=duration,
-            variants=variants, variant_scale=variant_scale, settle_s=settle, min_start_s=min_start,
-            unconverged=unconverged, scenario=str(scenario) if scenario else None, overrides=list(set_),
+            variants=variants, variant_scale=variant_scale, variant_seed=variant_seed, settle_s=settle,
+            min_start_s=min_start, unconverged=unconverged, scenario=str(scenario) if scenario else None, overrides=list(set_),
             arena_width_m=_span(arena_width, "--arena-width"), aspect=_span(aspect, "--aspect"),
             placement=placement, noise_frac=_span(noise, "--noise"), condition_seed=condition_seed,
         )
@@ -341,8 +343,12 @@ def register(app: typer.Typer) -> None:
         lr: float = typer.Option(1e-3), seed: int = typer.Option(0), width: int = typer.Option(128, min=1),
         window: int = typer.Option(600, min=1), stride: int = typer.Option(30, min=1),
         train_stride: int = typer.Option(None, min=1), patience: int = typer.Option(5, min=1),
+        seeds: str = typer.Option(None, help="Training seeds, comma-separated (default: --seed); the table gives "
+                                  "each metric's mean and standard deviation over them."),
+        pool: str = typer.Option("all", help="The TCN's pooling: all or valid (see 'syncsbc train')."),
     ) -> None:
-        """Train every architecture on DATA; write comparison.md, comparison.json and comparison.png."""
+        """Train every architecture on DATA; write comparison.md, comparison.json and comparison.png.
+        Runs already stored in OUT/runs with the same settings and data are reused (a comparison resumes)."""
         from ..learn.compare import compare_models, markdown_table
         from ..learn.dataset import load_dataset
         from ..learn.models import ARCHITECTURES
@@ -352,11 +358,21 @@ def register(app: typer.Typer) -> None:
         bad = [a for a in names if a not in ARCHITECTURES]
         if bad or not names:
             raise UserError(f"unknown architecture(s) {bad}; expected {', '.join(ARCHITECTURES)}", source="--archs")
+        from ..learn.models import TCN_POOLS
+
+        if pool not in TCN_POOLS:
+            raise UserError(f"unknown pooling {pool!r}; expected one of {', '.join(TCN_POOLS)}", source="--pool")
+        seed_list = _ints(seeds, "--seeds") if seeds else [seed]
+        if not seed_list or len(set(seed_list)) != len(seed_list):
+            raise UserError(f"--seeds {seeds!r} must name distinct integers", source="--seeds")
         ds = load_dataset(data)
         base = TrainConfig(width=width, window=window, stride=stride, epochs=epochs, batch_size=batch_size, lr=lr,
-                           patience=patience, seed=seed, train_stride=train_stride)
+                           patience=patience, seed=seed_list[0], train_stride=train_stride)
         console = Console()
         with _progress(console) as p:
-            rows = compare_models(ds, base, names, out_dir=out, callbacks_for=lambda a: _RichTraining(p, a))
-        console.print(markdown_table(rows), highlight=False, soft_wrap=True)
+            rows = compare_models(ds, base, names, seeds=seed_list, out_dir=out,
+                                  arch_options={} if pool == "all" else {"tcn": {"pool": pool}},
+                                  callbacks_for=lambda a: _RichTraining(p, a))
+        report = (out / "comparison.md").read_text()
+        console.print(report, highlight=False, soft_wrap=True)
         console.print(f"[green]wrote[/] {out}/comparison.md, comparison.json, comparison.png", highlight=False, soft_wrap=True)
