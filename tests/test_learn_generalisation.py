@@ -135,3 +135,18 @@ def test_cli_prints_the_table_and_writes_csv_and_json(conditions, tmp_path, caps
         assert code == 2 and why in err and err.strip().count("\n") == 0
     code, _, err = _cli(["evaluate", model], capsys)
     assert code == 2 and "--conditions" in err
+
+
+def test_episodes_cache_simulates_each_condition_once(conditions, tmp_path, monkeypatch):
+    held = load_conditions(conditions)
+    calls = []
+    monkeypatch.setattr("syncsbc.pipeline.simulation.simulate", lambda sc: calls.append(1) or _fake_simulate(sc))
+    cache = tmp_path / "cache"
+    first = [run_condition(_Threshold(), h, cache_dir=cache) for h in held[:2]]
+    simulated = len(calls)
+    assert simulated == 18 and len(list(cache.iterdir())) == 2      # one dataset per condition
+    again = [run_condition(_Threshold(), h, cache_dir=cache) for h in held[:2]]
+    assert len(calls) == simulated                                  # nothing simulated again
+    assert [(r.windows, r.accuracy, r.confusion) for r in again] == [(r.windows, r.accuracy, r.confusion) for r in first]
+    run_condition(_Threshold(), held[0], seeds=[7], cache_dir=cache)   # other episodes: simulated, a new entry
+    assert len(calls) == simulated + 9 and len(list(cache.iterdir())) == 3

@@ -114,7 +114,7 @@ def _groups(clf, ds, split: str, stride: int | None, keep: list[int] | None, key
     return out
 
 
-def _conditions(clf, model: str, path: Path, *, stride, controllers, seeds, duration, only, out) -> None:
+def _conditions(clf, model: str, path: Path, *, stride, controllers, seeds, duration, only, out, cache=None) -> None:
     """``syncsbc evaluate MODEL --conditions FILE``: the generalisation table (syncsbc.pipeline.generalisation)."""
     from rich.table import Table
 
@@ -134,7 +134,7 @@ def _conditions(clf, model: str, path: Path, *, stride, controllers, seeds, dura
         total = p.add_task("conditions", total=len(held), info="")
         for i, h in enumerate(held):
             eps = p.add_task(f"  {h.name}", total=episode_count(h, **opts), info="")
-            results.append(run_condition(clf, h, stride=stride, **opts,
+            results.append(run_condition(clf, h, stride=stride, **opts, cache_dir=cache,
                                          on_episode=lambda done, info, t=eps: p.update(t, completed=done, info=info)))
             p.update(total, completed=i + 1, info=f"{h.name}: {results[-1].accuracy:.4f}")
     table = Table(title=f"generalisation of {model} ({path})")
@@ -277,6 +277,9 @@ def register(app: typer.Typer) -> None:
         duration: float = typer.Option(None, "--duration", help="With --conditions: simulated seconds per episode."),
         only: str = typer.Option(None, help="With --conditions: run only these conditions (names, comma-separated)."),
         out: Path = typer.Option(None, "--out", help="With --conditions: write the table here (.csv, else JSON)."),
+        episodes_cache: Path = typer.Option(None, "--episodes-cache", help="With --conditions: keep the simulated "
+                                            "episodes in this directory and reuse them when the same condition is "
+                                            "asked again (to score several models on the same episodes)."),
     ) -> None:
         """Accuracy, macro F1, Brier, ECE (15 bins) and the confusion matrix on one split; or, with
         --conditions, accuracy and macro F1 per held-out condition against its target."""
@@ -288,12 +291,14 @@ def register(app: typer.Typer) -> None:
                                 "--variants-only, --group-by or --json (the table goes to --out)",
                                 source="--conditions")
             _conditions(load_classifier(model), model, conditions, stride=stride, controllers=_csv(controllers),
-                        seeds=_ints(seeds, "--seeds"), duration=duration, only=_csv(only), out=out)
+                        seeds=_ints(seeds, "--seeds"), duration=duration, only=_csv(only), out=out,
+                        cache=episodes_cache)
             return
         if data is None:
             raise UserError("give a dataset directory DATA, or --conditions FILE", source="evaluate")
-        if seeds or duration is not None or only or out:
-            raise UserError("--seeds, --duration, --only and --out go with --conditions", source="evaluate")
+        if seeds or duration is not None or only or out or episodes_cache:
+            raise UserError("--seeds, --duration, --only, --out and --episodes-cache go with --conditions",
+                            source="evaluate")
         from rich.table import Table
 
         from ..core.classes import CLASSES

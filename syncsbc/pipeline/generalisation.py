@@ -169,15 +169,20 @@ def _whole(ds):
 
 def run_condition(classifier, h: HeldOut, *, seeds: list[int] | None = None, duration_s: float | None = None,
                   controllers: list[str] | None = None, stride: int | None = None,
-                  on_episode: Callable[[int, str], None] | None = None) -> ConditionResult:
-    """Simulate condition ``h``'s episodes and score ``classifier`` on every window of them."""
+                  on_episode: Callable[[int, str], None] | None = None,
+                  cache_dir: str | Path | None = None) -> ConditionResult:
+    """Simulate condition ``h``'s episodes and score ``classifier`` on every window of them.
+
+    With ``cache_dir``, the simulated episodes are kept there and reused by a later call with the same
+    episode settings (see :func:`cache_key`), so several models are scored on the same episodes for the
+    cost of simulating them once.
+    """
     from ..learn.evaluate import evaluate
-    from .episodes import generate
 
     stride = stride or h.stride or classifier.stride
     cfg = _config(h, seeds=seeds, duration_s=duration_s, controllers=controllers, window=classifier.window,
                   stride=stride)
-    ds = _whole(generate(cfg, on_episode=on_episode))
+    ds = _whole(_episodes(cfg, cache_dir, on_episode))
     if abs(ds.sample_rate_hz - classifier.sample_rate_hz) > 0.05 * classifier.sample_rate_hz:
         raise UserError(f"condition {h.name!r} samples at {ds.sample_rate_hz:g} Hz, the model was trained at "
                         f"{classifier.sample_rate_hz:g} Hz", source="conditions")
@@ -188,6 +193,37 @@ def run_condition(classifier, h: HeldOut, *, seeds: list[int] | None = None, dur
     eps = ds.manifest["episodes"]
     return ConditionResult(h.name, len(eps), sum(1 for e in eps if e["kept"]), m.windows, m.accuracy, m.macro_f1,
                            h.target, m.f1, m.confusion)
+
+
+def cache_key(cfg) -> str:
+    """16 hex digits naming a condition's episodes: every :class:`~.episodes.DatagenConfig` field except the
+    window and stride (which cut windows, not episodes)."""
+    import hashlib
+    from dataclasses import asdict
+
+    fields = {k: v for k, v in asdict(cfg).items() if k not in ("window", "stride")}
+    return hashlib.sha256(json.dumps(fields, sort_keys=True, default=list).encode()).hexdigest()[:16]
+
+
+def _episodes(cfg, cache_dir: str | Path | None, on_episode: Callable[[int, str], None] | None):
+    """The condition's episodes: simulated, or read from ``cache_dir/<cache_key>`` when there (a cached
+    dataset's manifest names the code version that simulated it)."""
+    from .episodes import generate
+
+    if cache_dir is None:
+        return generate(cfg, on_episode=on_episode)
+    from ..learn.dataset import load_dataset, save_dataset
+
+    where = Path(cache_dir) / cache_key(cfg)
+    if (where / "manifest.json").exists():
+        ds = load_dataset(where)
+        if on_episode is not None:
+            n = len(ds.manifest["episodes"])
+            on_episode(n, f"{n} episodes from {where}")
+        return ds
+    ds = generate(cfg, on_episode=on_episode)
+    save_dataset(ds, where)
+    return ds
 
 
 def episode_count(h: HeldOut, *, seeds: list[int] | None = None, duration_s: float | None = None,
