@@ -59,7 +59,7 @@ class _Timer:
         setattr(cls, name, timed)
 
 
-def _scenario(robots: int, mode: str, duration_s: float):
+def _scenario(robots: int, mode: str, duration_s: float, model: str = "builtin"):
     import syncsbc
 
     path = ROOT / SCENARIOS.get(robots, LARGE)
@@ -67,14 +67,15 @@ def _scenario(robots: int, mode: str, duration_s: float):
     if mode == "physics":
         sets += ["protocol.stack=none"]
     else:
-        sets += ["protocol.stack=esi", "classifier.model=builtin", f"classifier.inference={mode}"]
+        sets += ["protocol.stack=esi", f"classifier.model={model}", f"classifier.inference={mode}"]
     return syncsbc.load_scenario(path, overrides=sets)
 
 
-def run_once(robots: int, mode: str, duration_s: float, steady_s: float, timer: _Timer) -> dict:
+def run_once(robots: int, mode: str, duration_s: float, steady_s: float, timer: _Timer,
+             model: str = "builtin") -> dict:
     from syncsbc.pipeline.simulation import Simulation
 
-    sc = _scenario(robots, mode, duration_s)
+    sc = _scenario(robots, mode, duration_s, model)
     timer.s.clear()
     stamps: list[tuple[float, float]] = []
     t0 = time.perf_counter()
@@ -103,6 +104,7 @@ def main() -> None:
                     help="simulated seconds at size N (default 8=90, 100=50, 1000=34)")
     ap.add_argument("--steady-s", type=float, default=30.0, help="simulated time after which 'steady x' counts")
     ap.add_argument("--modes", default=",".join(MODES), help="subset of physics,streaming,windowed")
+    ap.add_argument("--model", default="builtin", help="classifier.model of the pipeline runs (a checkpoint path)")
     ap.add_argument("--json", action="store_true", help="print the rows as JSON too")
     args = ap.parse_args()
 
@@ -121,15 +123,15 @@ def main() -> None:
     timer.wrap(WindowClassifier, "_classify", "windows")
 
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} CPUs; "
-          f"torch {torch.__version__} (the pipeline runs it on 1 thread)")
+          f"torch {torch.__version__} (the pipeline runs it on 1 thread); model {args.model}")
     modes = [m for m in args.modes.split(",") if m]
     rows = []
     for n in [int(x) for x in args.robots.split(",")]:
         d = durations[n]
-        _scenario(n, "streaming", d)  # validate before timing
+        _scenario(n, "streaming", d, args.model)  # validate before timing
         per_mode = {}
         for mode in modes:
-            runs = [run_once(n, mode, d, args.steady_s, timer) for _ in range(args.repeats)]
+            runs = [run_once(n, mode, d, args.steady_s, timer, args.model) for _ in range(args.repeats)]
             med = {k: statistics.median(r.get(k, 0.0) for r in runs) for k in runs[0]}
             per_mode[mode] = med
             rows.append({"robots": n, "duration_s": d, "mode": mode, **med})

@@ -22,16 +22,18 @@ def _sc(*sets):
 
 def test_the_bundled_card_ranges_and_what_lies_outside():
     r = training_ranges("builtin")
-    assert r.robots == (8, 8) and r.window == (600, 600)
-    assert r.arena_w_m == (1.71, 1.71) and r.arena_h_m == (1.42, 1.42)
+    assert r.robots == (4, 16) and r.window == (600, 600)
+    assert r.arena_w_m[0] < 1.4 and 2.5 < r.arena_w_m[1] < 2.6 and r.arena_h_m[0] < 1.0 and r.arena_h_m[1] > 2.0
     assert check_scenario(_sc())[1] == []
-    assert check_scenario(_sc("arena.width_m=2.2", "arena.height_m=1.8"))[1] == [
-        "arena 2.2 x 1.8 m (trained on 1.71 x 1.42 m)"]
-    assert check_scenario(_sc("robots.count=5"))[1] == ["5 robots (trained on 8)"]
+    assert check_scenario(_sc("arena.width_m=2.2", "arena.height_m=1.8"))[1] == []   # trained on such arenas
+    assert check_scenario(_sc("robots.count=5"))[1] == []
+    assert check_scenario(_sc("arena.width_m=3.5", "arena.height_m=1.8"))[1] == [
+        f"arena 3.5 x 1.8 m (trained on {r.arena_w_m[0]:g}-{r.arena_w_m[1]:g} x {r.arena_h_m[0]:g}-{r.arena_h_m[1]:g} m)"]
+    assert check_scenario(_sc("robots.count=20", "robots.placement={kind: random}"))[1] == ["20 robots (trained on 4-16)"]
     big = check_scenario(_sc("robots.count=100", "arena.scale_with_robots=true"))[1]
-    assert len(big) == 2 and big[1] == "100 robots (trained on 8)"
-    assert check_scenario(_sc("robots.count=5", "classifier.model=oracle")) == (None, [])
-    assert check_scenario(_sc("robots.count=5", "protocol.stack=none")) == (None, [])
+    assert len(big) == 2 and big[1] == "100 robots (trained on 4-16)"
+    assert check_scenario(_sc("robots.count=20", "robots.placement={kind: random}", "classifier.model=oracle")) == (None, [])
+    assert check_scenario(_sc("robots.count=20", "robots.placement={kind: random}", "protocol.stack=none")) == (None, [])
 
 
 def test_ranges_of_a_datagen_record_and_of_a_checkpoint_without_card(tmp_path):
@@ -62,12 +64,12 @@ def _run(*args):
 
 
 def test_run_warns_in_one_line_and_summary_records_it(tmp_path, capsys):
-    _run("--out", str(tmp_path / "r"), "--set", "robots.count=5")
+    _run("--out", str(tmp_path / "r"), "--set", "robots.count=20", "--set", "robots.placement={kind: random}")
     err = capsys.readouterr().err
     lines = [ln for ln in err.splitlines() if "training conditions" in ln]
-    assert len(lines) == 1 and "5 robots (trained on 8)" in lines[0] and lines[0].startswith("warning:")
+    assert len(lines) == 1 and "20 robots (trained on 4-16)" in lines[0] and lines[0].startswith("warning:")
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
-    assert summary["out_of_distribution"] == ["5 robots (trained on 8)"]
+    assert summary["out_of_distribution"] == ["20 robots (trained on 4-16)"]
     assert set(summary["wall_s"]) == {"startup_s", "loop_s", "end_s"}
     _run("--out", str(tmp_path / "q"))
     assert "training conditions" not in capsys.readouterr().err
