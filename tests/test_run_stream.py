@@ -14,6 +14,7 @@ import tracemalloc
 from pathlib import Path
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from syncsbc.cli import app
@@ -28,13 +29,15 @@ sys.path.insert(0, str(ROOT / "tests" / "fixtures"))
 from rundir_identity import fingerprint_file  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "examples" / "esb-oracle-aggregation.yaml"
+PHYSICS_ONLY = ROOT / "scenarios" / "examples" / "aggregation-a1.yaml"  # protocol.stack: none, no journal
 
 
 def fingerprints(run_dir: Path) -> dict[str, str]:
     return {p.name: fingerprint_file(p) for p in sorted(run_dir.iterdir())}
 
 
-def test_streamed_run_directory_is_the_in_memory_one(tmp_path, monkeypatch):
+@pytest.mark.parametrize("scenario", [SCENARIO, PHYSICS_ONLY], ids=["esb-oracle", "physics-only"])
+def test_streamed_run_directory_is_the_in_memory_one(scenario, tmp_path, monkeypatch):
     monkeypatch.setattr(stream_module, "CHUNK_ROWS", 40)
     monkeypatch.setattr(stream_module, "CHUNK_READS", 150)
     monkeypatch.setattr(journal_module, "CHUNK_ENTRIES", 7)
@@ -42,7 +45,7 @@ def test_streamed_run_directory_is_the_in_memory_one(tmp_path, monkeypatch):
     dirs = {}
     for mode in ("--stream", "--no-stream"):
         out = tmp_path / mode.strip("-")
-        res = runner.invoke(app, ["run", str(SCENARIO), "--set", "duration_s=3", mode, "-q", "-o", str(out)])
+        res = runner.invoke(app, ["run", str(scenario), "--set", "duration_s=3", mode, "-q", "-o", str(out)])
         assert res.exit_code == 0, res.output
         dirs[mode] = out
     streamed, held = fingerprints(dirs["--stream"]), fingerprints(dirs["--no-stream"])

@@ -47,7 +47,8 @@ class Simulation:
             radius = scenario.network.radius_m if protocol else None
             self.stream = RunStream(out_dir, self.kernel.n, tof=scenario.output.tof_stream, radius_m=radius)
             self.kernel.recorder.sink = self.stream
-            journal = MessageJournal(stream=Path(out_dir) / "messages.csv")
+            if protocol:  # a physics-only run has no journal, so no messages.csv
+                journal = MessageJournal(stream=Path(out_dir) / "messages.csv")
         self.onboard: Onboard | None = build_onboard(scenario, self.kernel, journal) if protocol else None
         self._startup_s = time.perf_counter() - started
 
