@@ -167,7 +167,7 @@ def test_architecture_ranking_reads_the_shipped_comparison():
     # the shipped numbers are the ones docs/classifier.md publishes
     doc = (Path(__file__).resolve().parents[1] / "docs" / "classifier.md").read_text(encoding="utf-8")
     for arch, acc in ranking:
-        assert re.search(rf"^\| {arch} \| [\d,]+ \| \**{acc:.4f}\**", doc, re.M), arch
+        assert re.search(rf"^\| {arch} \| [\d,]+ \| (?:\d+ \| )?\**{acc:.4f}", doc, re.M), arch
 
 
 def test_claim_texts_fill_every_placeholder():
@@ -386,3 +386,24 @@ def test_a_stage2_claim_without_runs_of_a_stack_cannot_be_scored():
     rows = {(c.key, rules): v for c, rules, v in claims.judge_all(results)}
     for key in ("stage2-bound", "stage2-pure", "stage2-messages", "stage2-split"):
         assert rows[key, "ours"].verdict == claims.NOT and "cannot score" in rows[key, "ours"].why, key
+
+
+def test_sbc_is_reproduced_only_when_the_tcn_leads_beyond_the_error_bars(monkeypatch):
+    def comparison(tcn, tcn_sd, cnn, cnn_sd, seeds=3):
+        res = {a: {"accuracy": 0.80, "accuracy_sd": 0.01} for a in ("gru", "lstm", "rnn", "transformer")}
+        res.update(tcn={"accuracy": tcn, "accuracy_sd": tcn_sd}, cnn={"accuracy": cnn, "accuracy_sd": cnn_sd})
+        return {"results": res, "seeds_per_arch": seeds, "streams": 10}
+
+    monkeypatch.setattr(claims, "model_card", lambda: {"test": {"accuracy": 0.98}})
+    for cmp, verdict, piece in (
+        (comparison(0.98, 0.002, 0.97, 0.003), claims.REPRODUCED, "sbc.reproduced"),   # 1 point > 0.5
+        (comparison(0.98, 0.006, 0.975, 0.004), claims.PARTLY, "sbc.within"),          # 0.5 point < 1.0
+        (comparison(0.98, 0.0, 0.97, 0.0, seeds=1), claims.PARTLY, "sbc.within"),      # one seed: no error bars
+        (comparison(0.97, 0.002, 0.98, 0.003), claims.PARTLY, "sbc.close"),            # the CNN leads
+    ):
+        monkeypatch.setattr(claims, "architectures", lambda cmp=cmp: cmp)
+        finding = claims.judge_sbc({})
+        assert finding.verdict == verdict and [name for name, _ in finding.why] == [piece], cmp
+        v = finding.render()
+        assert "{" not in v.ours + v.why
+    assert "ranks 2 of six" in v.why and "cnn 0.980 ± 0.003" in v.why

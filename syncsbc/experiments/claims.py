@@ -141,7 +141,17 @@ def architecture_ranking(comparison: dict[str, Any]) -> list[tuple[str, float]]:
     return sorted(found.items(), key=lambda kv: -kv[1])
 
 
+def _pm(comparison: dict[str, Any], arch: str) -> str:
+    """``arch mean`` or, with a standard deviation over seeds, ``arch mean ± sd``."""
+    r = comparison["results"][arch]
+    sd = r.get("accuracy_sd")
+    return f"{arch} {float(r['accuracy']):.3f}" + (f" ± {float(sd):.3f}" if sd else "")
+
+
 def judge_sbc(_results: dict[str, Result]) -> Finding:
+    """Reproduced when the card's test accuracy is above 95% and the TCN's mean accuracy leads the comparison
+    by more than the two leaders' standard deviations over training seeds together (their error bars do not
+    overlap); partly when > 95% holds but the TCN does not lead, or leads within the error bars."""
     acc = float(model_card()["test"]["accuracy"])
     comparison = architectures()
     ranking = architecture_ranking(comparison)
@@ -150,11 +160,20 @@ def judge_sbc(_results: dict[str, Result]) -> Finding:
         return _finding(held, [("sbc.ours-card", {"accuracy": acc})], ("sbc.no-comparison", {}))
     best, best_acc = ranking[0]
     ours = [("sbc.ours", {"accuracy": acc, "best": best, "best_accuracy": best_acc})]
+    res = comparison["results"]
+    seeds = int(comparison.get("seeds_per_arch") or 1)
     if acc > 0.95 and best == "tcn":
-        return _finding(REPRODUCED, ours, ("sbc.reproduced", {}))
-    top = _list(ranking[:3], lambda kv: f"{kv[0]} {kv[1]:.3f}")
+        second = ranking[1][0]
+        bars = float(res["tcn"].get("accuracy_sd") or 0.0) + float(res[second].get("accuracy_sd") or 0.0)
+        if seeds > 1 and best_acc - ranking[1][1] > bars:
+            return _finding(REPRODUCED, ours, ("sbc.reproduced", {}))
+        return _finding(held, ours, ("sbc.within", {"top": _list(ranking[:2], lambda kv: _pm(comparison, kv[0])),
+                                                    "seeds": seeds}))
+    top = _list(ranking[:3], lambda kv: _pm(comparison, kv[0]))
+    tcn_rank = [a for a, _ in ranking].index("tcn") + 1
     return _finding(held, ours, ("sbc.close", {"top": top, "gap_points": 100 * (best_acc - ranking[2][1]),
-                                               "streams": comparison.get("streams")}))
+                                               "streams": comparison.get("streams"), "seeds": seeds,
+                                               "tcn": _pm(comparison, "tcn"), "tcn_rank": tcn_rank}))
 
 
 # ---- Stage 1 ----------------------------------------------------------------------------------------
@@ -453,7 +472,7 @@ CLAIMS: list[Claim] = [
           "ESI fewest msgs, ESB lowest Delta", ("stage2",), judge_stage2_messages),
     Claim("stage2-split", "Aggregation can split into groups out of range of each other, which hurts ESI",
           "qualitative", ("stage2",), judge_stage2_split, ("size-radius",)),
-    Claim("size-radius", "Larger radius and larger swarm (5, 8, 16 robots; SBC trained on 8) improve synchronization",
+    Claim("size-radius", "Larger radius and larger swarm (5, 8, 16 robots; the paper's SBC trained on 8, the bundled one on 4 to 16) improve synchronization",
           "qualitative", ("size-radius",), judge_size_radius),
     Claim("switching", "Behavior switching C1 -> A1 -> D1, sync delay per switch",
           "PureSH 18.0, 26.0 s; ESB 0.093, 0.093 s; ESI 1.99, 0.0 s", ("switching",), judge_switching),
