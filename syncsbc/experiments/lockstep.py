@@ -10,13 +10,16 @@ spec shares (another grid point) is a group of one: it runs as it would alone.
 Each simulation keeps its own SimPy environment, world, random streams and on-board part; pausing an
 environment between events and resuming it later processes the same events in the same order, so every run's
 record (less the wall-clock fields) and run directory are those of the run executed alone
-(tests/test_sweep_lockstep.py). A group holds its runs' results in memory together: K times one run's peak.
+(tests/test_sweep_lockstep.py). Each run whose rows would be large streams them to its own run or scratch
+directory (:mod:`.scratch`), as it would alone; what a group holds in memory together is K times the rest
+of one run's state.
 """
 
 from __future__ import annotations
 
 import json
 import time
+from contextlib import ExitStack
 from typing import Any, Sequence
 
 from .records import error_record, spec_record
@@ -50,55 +53,78 @@ def run_group(specs: Sequence[Any], ticks: int = 1) -> list[dict[str, Any]]:
     the group's order. A run that raises gets an error record (as :func:`.sweep.run_spec` gives) and the others
     go on. Each record's ``wall_time_s`` is the time spent on that run alone (build, its steps, results,
     writing), seconds."""
-    from ..pipeline.simulation import Simulation
-    from ..scenario import Scenario
-
     if ticks < 1:
         raise ValueError("ticks must be at least 1")
     records: list[dict[str, Any] | None] = [None] * len(specs)
-    live: list[list[Any]] = []  # [index, spec, simulation, seconds spent on it]
-    for i, spec in enumerate(specs):
-        started = time.perf_counter()
-        try:
-            sim = Simulation(Scenario.model_validate(spec.scenario, context={"search_dirs": spec.search_dirs}))
-            sim.start()
-        except Exception as exc:  # reported per run; the group goes on
-            records[i] = error_record(spec, exc)
-            continue
-        live.append([i, spec, sim, time.perf_counter() - started])
-
-    if live:
-        dt = max(entry[2].scenario.physics.dt_s for entry in live)
-        end = max(entry[2].kernel.end_s for entry in live)
-        step = 1
+    live: list[list[Any]] = []  # [index, spec, simulation, seconds spent on it, its scratch directory]
+    try:
+        for i, spec in enumerate(specs):
+            entry = _start(spec)
+            if isinstance(entry, dict):
+                records[i] = entry
+            else:
+                live.append([i, spec, *entry])
+        _advance(live, records, ticks)
         while live:
-            # half a tick past the last tick of this slice: never on a tick's own time
-            until = min((step * ticks + 0.5) * dt, end)
-            for entry in list(live):
-                started = time.perf_counter()
+            i, spec, sim, spent, scratch = live.pop(0)  # dropped when done: finished runs need not stay in memory
+            started = time.perf_counter()
+            with scratch:
                 try:
-                    entry[2].kernel.advance(until)
+                    result = sim.finish()
+                    if spec.keep_dir:
+                        result.write(spec.keep_dir)
+                    records[i] = spec_record(spec, result, spent + time.perf_counter() - started)
                 except Exception as exc:
-                    records[entry[0]] = error_record(entry[1], exc)
-                    live.remove(entry)
-                    continue
-                entry[3] += time.perf_counter() - started
-            if until >= end:
-                break
-            step += 1
-
-    while live:
-        i, spec, sim, spent = live.pop(0)  # dropped when done: finished runs need not stay in memory
-        started = time.perf_counter()
-        try:
-            result = sim.finish()
-            if spec.keep_dir:
-                result.write(spec.keep_dir)
-        except Exception as exc:
-            records[i] = error_record(spec, exc)
-            continue
-        records[i] = spec_record(spec, result, spent + time.perf_counter() - started)
+                    records[i] = error_record(spec, exc)
+    finally:
+        for entry in live:  # only when something above escaped (Ctrl-C): scratch directories go anyway
+            entry[4].close()
     return records  # type: ignore[return-value]
+
+
+def _start(spec) -> tuple[Any, float, ExitStack] | dict[str, Any]:
+    """Build and start the simulation of ``spec``: (simulation, seconds spent, the stack holding its
+    scratch directory), or the run's error record."""
+    from ..pipeline.simulation import Simulation
+    from ..scenario import Scenario
+    from .scratch import stream_dir
+
+    started = time.perf_counter()
+    scratch = ExitStack()
+    try:
+        scenario = Scenario.model_validate(spec.scenario, context={"search_dirs": spec.search_dirs})
+        sim = Simulation(scenario, scratch.enter_context(stream_dir(scenario, spec.keep_dir or None, spec.id)))
+        sim.start()
+    except Exception as exc:  # reported per run; the group goes on
+        scratch.close()
+        return error_record(spec, exc)
+    return sim, time.perf_counter() - started, scratch
+
+
+def _advance(live: list[list[Any]], records: list[dict[str, Any] | None], ticks: int) -> None:
+    """Advance the ``live`` entries in turn, ``ticks`` physics ticks at a time, to the group's end; an entry
+    whose run raises is closed, removed and given its error record."""
+    if not live:
+        return
+    dt = max(entry[2].scenario.physics.dt_s for entry in live)
+    end = max(entry[2].kernel.end_s for entry in live)
+    step = 1
+    while live:
+        # half a tick past the last tick of this slice: never on a tick's own time
+        until = min((step * ticks + 0.5) * dt, end)
+        for entry in list(live):
+            started = time.perf_counter()
+            try:
+                entry[2].kernel.advance(until)
+            except Exception as exc:
+                records[entry[0]] = error_record(entry[1], exc)
+                live.remove(entry)
+                entry[4].close()
+                continue
+            entry[3] += time.perf_counter() - started
+        if until >= end:
+            break
+        step += 1
 
 
 __all__ = ["group_key", "lockstep_groups", "run_group"]

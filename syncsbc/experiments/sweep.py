@@ -289,20 +289,25 @@ def load_sweep(path: str | Path, extra_overrides: list[str] = ()) -> Sweep:
 def run_spec(spec: RunSpec) -> dict[str, Any]:
     """Simulate one spec (in whatever process runs it) and return its store record.
 
-    A run that raises gives ``{"id", "error", "traceback"}`` instead of a summary, so one bad run does not
-    stop a sweep.
+    A run whose rows would be large streams them to its run directory or a scratch one (:mod:`.scratch`),
+    so they are not held in memory; its record is the same. A run that raises gives
+    ``{"id", "error", "traceback"}`` instead of a summary, so one bad run does not stop a sweep.
     """
     from ..scenario import Scenario
     from ..pipeline.simulation import simulate
+    from .scratch import stream_dir
 
     started = time.perf_counter()
     try:
-        result = simulate(Scenario.model_validate(spec.scenario, context={"search_dirs": spec.search_dirs}))
-        if spec.keep_dir:
-            result.write(spec.keep_dir)
+        scenario = Scenario.model_validate(spec.scenario, context={"search_dirs": spec.search_dirs})
+        with stream_dir(scenario, spec.keep_dir or None, spec.id) as out_dir:
+            result = simulate(scenario, out_dir=out_dir)
+            if spec.keep_dir:
+                result.write(spec.keep_dir)
+            record = spec_record(spec, result, time.perf_counter() - started)
     except Exception as exc:  # reported per run; the sweep goes on
         return error_record(spec, exc)
-    return spec_record(spec, result, time.perf_counter() - started)
+    return record
 
 
 def deterministic(summary: dict[str, Any]) -> dict[str, Any]:
