@@ -115,6 +115,47 @@ def test_compacted_and_streamed_journal_reads_back_what_was_recorded(chunk, monk
     assert MessageJournal.read_csv(tmp_path / "messages.csv").write_csv(tmp_path / "again.csv").read_bytes() == want
 
 
+@pytest.mark.parametrize("chunk", [1, 3, 50])
+def test_a_journal_that_keeps_no_chunks_tallies_and_reads_back_what_was_recorded(chunk, monkeypatch, tmp_path):
+    """Dropped once written, its rows come back from its file; the tally fed chunk by chunk gives the
+    summary of all the rows at once, key for key and float for float."""
+    from syncsbc.measure.messages import MessageTally, summarize
+
+    monkeypatch.setattr(journal_module, "CHUNK_ENTRIES", chunk)
+    tally = MessageTally()
+    plain = MessageJournal()
+    dropped = MessageJournal(stream=tmp_path / "messages.csv", keep=False, on_chunk=tally.add)
+    rng = np.random.default_rng(chunk)
+    for k in range(300):
+        receivers = tuple(rng.permutation(9)[: k % 4].tolist())
+        for j in (plain, dropped):
+            mid = j.send(k * 0.1, k % 7, ("beacon", "vote,x", "state")[k % 3], 20 + k % 5)
+            j.record(k * 0.1 + 0.01 * (1 + k % 5), 1, mid, receivers)
+            j.record(k * 0.1 + 0.02, 2 + k % 4, mid, (k % 9,), dup=bool(k % 2))
+            if k % 5 == 0:
+                j.record(k * 0.1 + 0.03, 1, mid, (k % 8,), dup=True)
+    assert not dropped._chunks  # nothing compacted is held
+    assert list(dropped.rows()) == list(plain.rows()) and len(dropped) == len(plain)
+    assert dropped.messages == plain.messages and dropped.kind_names == plain.kind_names
+    a, b = plain.columns(), dropped.columns()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
+    dropped.compact()
+    assert tally.summary(30.0, 9) == summarize(a, 30.0, 9)
+    assert tally.summary(30.0, 9)["latency_s"]["p95"] > 0 and len(tally.summary(30.0, 9)["by_kind"]) == 3
+    want_sends = (a["t_s"][a["code"] == 0], a["bytes"][a["code"] == 0], a["sender"][a["code"] == 0])
+    t, kinds, nbytes, senders = dropped.send_table()
+    for got, want in zip((t, nbytes, senders), want_sends):
+        np.testing.assert_array_equal(got, want)
+    assert kinds == [a["kind_names"][k] for k in a["kind_code"][a["code"] == 0]]
+    plain.write_csv(tmp_path / "plain.csv")
+    dropped.write_csv(tmp_path / "copy.csv")
+    assert (tmp_path / "messages.csv").read_bytes() == (tmp_path / "plain.csv").read_bytes()
+    assert (tmp_path / "copy.csv").read_bytes() == (tmp_path / "plain.csv").read_bytes()
+    with pytest.raises(ValueError, match="needs a stream"):
+        MessageJournal(keep=False)
+
+
 def test_recording_through_the_appenders_leaves_no_object_for_the_garbage_collector():
     """Pending entries are array columns plus references to existing receiver tuples: recording a
     send and its delivery allocates nothing the collector tracks (one tuple per entry did, and its

@@ -8,7 +8,11 @@ path) and every ``CHUNK_ENTRIES`` sends the pending ones are compacted into nump
 entry: time, code, message id, duplicate flag, receiver count; per copy: receiver; per message: send
 time, sender, kind, size), about 20 bytes per entry instead of a few hundred. A journal opened with a
 ``stream`` path also writes each compacted chunk's lines to that ``messages.csv`` as the run goes, so
-the file is complete once ``close()`` has run and the text is never held in memory.
+the file is complete once ``close()`` has run and the text is never held in memory. Opened with
+``keep=False`` as well, it drops each chunk once written (then what it reads back, ``rows()``,
+``entries``, ``columns()``, comes from that file), and ``on_chunk`` is handed each chunk's rows as
+columns (as ``columns()``) first, so statistics can be kept as the run goes; what stays for the whole
+run is the per-message columns, 32 bytes a message.
 Columns of ``messages.csv``:
 
     time_s     time of the event, seconds (``t_s`` in files written before; still read)
@@ -123,9 +127,16 @@ class MessageJournal:
     """Append-only record of message events. ``len(journal)`` is the number of rows.
 
     ``stream``: a ``messages.csv`` path written as the journal fills (see the module docstring); call
-    ``close()`` (or ``write_csv`` with that path) when the run is over."""
+    ``close()`` (or ``write_csv`` with that path) when the run is over. ``keep``: hold the compacted
+    chunks (False needs ``stream``: they are dropped once written). ``on_chunk(columns)``: called with
+    the rows of every chunk compacted, as :meth:`columns` (each row once, in order)."""
 
-    def __init__(self, stream: str | Path | None = None) -> None:
+    def __init__(self, stream: str | Path | None = None, *, keep: bool = True,
+                 on_chunk: Callable[[dict], object] | None = None) -> None:
+        if not keep and stream is None:
+            raise ValueError("a journal that keeps no chunks needs a stream to read them back from")
+        self.keep = keep
+        self.on_chunk = on_chunk
         # Pending entries, as columns: time (s), packed key, receivers (non-send entries only).
         self._t = array("d")
         self._k = array("q")
@@ -179,8 +190,17 @@ class MessageJournal:
                          self._m_bytes.append, self._pending_kinds.append, self._m_sender)
 
     def __len__(self) -> int:
+        if not self.keep:
+            return len(self._read_back())
         self.compact()
         return sum(int(c.rows().sum()) for c in self._chunks)
+
+    def _read_back(self) -> "MessageJournal":
+        """The journal read from this one's stream (all compacted first): one entry per row."""
+        self.compact()
+        if self._fh is not None:
+            self._fh.flush()
+        return MessageJournal.read_csv(self._stream_path)
 
     # ----------------------------------------------------------------- storage
 
@@ -210,9 +230,12 @@ class MessageJournal:
         sends = chunk.code == SEND
         if sends.any():
             self._m_t.extend(chunk.t[sends].tolist())
-        self._chunks.append(chunk)
+        if self.keep:
+            self._chunks.append(chunk)
         if self._fh is not None:
             self._write_lines(self._fh, chunk.entries())
+        if self.on_chunk is not None:
+            self.on_chunk(self._expand([chunk]))
 
     _compact = compact
 
@@ -225,14 +248,34 @@ class MessageJournal:
 
     @property
     def entries(self) -> list[Entry]:
-        """Every entry (t_s, code, msg_id, receivers, dup) in order; receivers is () on sends."""
+        """Every entry (t_s, code, msg_id, receivers, dup) in order; receivers is () on sends (one entry
+        per row when the journal keeps no chunks)."""
+        if not self.keep:
+            return self._read_back().entries
         self.compact()
         return [e for c in self._chunks for e in c.entries()]
 
     def _all_entries(self) -> Iterator[Entry]:
+        if not self.keep:
+            yield from self._read_back()._all_entries()
+            return
         self.compact()
         for c in self._chunks:
             yield from c.entries()
+
+    @property
+    def kind_names(self) -> tuple[str, ...]:
+        """The message kinds in order of first use (``kind_code`` indexes it)."""
+        self.compact()
+        return tuple(self._names)
+
+    def send_table(self) -> tuple[np.ndarray, list[str], np.ndarray, np.ndarray]:
+        """Every broadcast in send order: (send times (M,) s, kinds, sizes (M,) bytes, senders (M,)), as
+        ``syncsbc.measure.messages.sends`` and ``send_senders`` of :meth:`columns`, kept chunks or not."""
+        self.compact()
+        names = self._names
+        return (np.frombuffer(self._m_t, dtype=float).copy(), [names[k] for k in self._m_kind],
+                np.frombuffer(self._m_bytes, dtype=np.int64).copy(), np.frombuffer(self._m_sender, dtype=np.int64).copy())
 
     def _message(self, mid: int) -> tuple[float, int, str, int]:
         return self._m_t[mid], self._m_sender[mid], self._names[self._m_kind[mid]], self._m_bytes[mid]
@@ -257,11 +300,18 @@ class MessageJournal:
         """The rows as numpy arrays: t_s, code, msg_id, sender, receiver (-1 on sends), bytes, latency_s (NaN
         unless delivered), dup, kind_code (index into ``kind_names``, a tuple of the message kinds in order
         of first use). Cached until the next record."""
+        if not self.keep:
+            return self._read_back().columns()
         self.compact()
         key = (len(self._m_sender), len(self._chunks))
         if self._columns is not None and self._columns[0] == key:
             return self._columns[1]
-        chunks = self._chunks
+        columns = self._expand(self._chunks)
+        self._columns = (key, columns)
+        return columns
+
+    def _expand(self, chunks: list[_Chunk]) -> dict:
+        """The rows of ``chunks`` as :meth:`columns` (messages compacted up to them)."""
         size = np.concatenate([c.rows() for c in chunks]) if chunks else np.zeros(0, np.int32)
 
         def expand(name: str, dtype) -> np.ndarray:
@@ -273,25 +323,24 @@ class MessageJournal:
         receiver = np.full(len(code), -1, dtype=np.int64)
         if chunks:
             receiver[code != SEND] = np.concatenate([c.receiver for c in chunks])
-        t_send = np.frombuffer(self._m_t, dtype=float).copy()
-        sender = np.frombuffer(self._m_sender, dtype=np.int64).copy()
-        nbytes = np.frombuffer(self._m_bytes, dtype=np.int64).copy()
-        kind = np.frombuffer(self._m_kind, dtype=np.int64).copy()
-        latency = np.where(code == DELIVER, t - t_send[mid], np.nan)
-        columns = {
+        # Indexing copies: no view of the growing arrays outlives this call.
+        t_send = np.frombuffer(self._m_t, dtype=float)[mid]
+        sender = np.frombuffer(self._m_sender, dtype=np.int64)[mid]
+        nbytes = np.frombuffer(self._m_bytes, dtype=np.int64)[mid]
+        kind = np.frombuffer(self._m_kind, dtype=np.int64)[mid]
+        latency = np.where(code == DELIVER, t - t_send, np.nan)
+        return {
             "t_s": t,
             "code": code,
             "msg_id": mid,
-            "sender": sender[mid],
+            "sender": sender,
             "receiver": receiver,
-            "bytes": nbytes[mid],
+            "bytes": nbytes,
             "latency_s": latency,
             "dup": dup,
-            "kind_code": kind[mid],
+            "kind_code": kind,
             "kind_names": tuple(self._names),
         }
-        self._columns = (key, columns)
-        return columns
 
     # ----------------------------------------------------------------- files
 
