@@ -1,14 +1,17 @@
 """Rows streamed to the run directory: the same files as a run held in memory, and memory that stays flat.
 
-``syncsbc run --stream`` writes robots.csv, tof.npz and messages.csv while the run goes, in chunks (set
-small here so that a short run crosses many chunk boundaries); every file of its run directory must
-fingerprint as the in-memory run's (``--no-stream``). Boundedness is checked on allocations, not time:
-feeding a stream ten times more rows must not raise its traced peak, and a journal's compacted columns
-cost a few dozen bytes per message.
+``syncsbc run --stream`` writes robots.csv, tof.npz, messages.csv and beliefs.csv while the run goes, in
+chunks (set small here so that a short run crosses many chunk boundaries); every file of its run
+directory, summary.json included, must fingerprint as the in-memory run's (``--no-stream``).
+Boundedness is checked on allocations, not time: feeding a stream ten times more rows must not raise its
+traced peak, a journal's compacted columns cost a few dozen bytes per message, and a streamed journal
+that keeps no chunks and a streamed belief log less.
 """
 
 from __future__ import annotations
 
+import gc
+import json
 import sys
 import tracemalloc
 from pathlib import Path
@@ -19,7 +22,9 @@ from typer.testing import CliRunner
 
 from syncsbc.cli import app
 from syncsbc.net import journal as journal_module
+from syncsbc.measure.messages import MessageTally, summarize
 from syncsbc.net.journal import MessageJournal
+from syncsbc.pipeline import beliefs as beliefs_module
 from syncsbc.pipeline import stream as stream_module
 from syncsbc.pipeline.stream import RunStream, should_stream
 from syncsbc.scenario import load_scenario
@@ -30,28 +35,43 @@ from rundir_identity import fingerprint_file  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "examples" / "esb-oracle-aggregation.yaml"
 PHYSICS_ONLY = ROOT / "scenarios" / "examples" / "aggregation-a1.yaml"  # protocol.stack: none, no journal
+PARTITION = ROOT / "scenarios" / "examples" / "partition.yaml"  # a protocol stack, messages dropped by a partition
 
 
 def fingerprints(run_dir: Path) -> dict[str, str]:
     return {p.name: fingerprint_file(p) for p in sorted(run_dir.iterdir())}
 
 
-@pytest.mark.parametrize("scenario", [SCENARIO, PHYSICS_ONLY], ids=["esb-oracle", "physics-only"])
-def test_streamed_run_directory_is_the_in_memory_one(scenario, tmp_path, monkeypatch):
+@pytest.mark.parametrize("scenario, settings", [
+    (SCENARIO, ["duration_s=3"]),
+    (PHYSICS_ONLY, ["duration_s=3"]),
+    (PARTITION, ["classifier.model=oracle"]),  # 120 s: partitions, a crash, a blackout; all robots conclude
+], ids=["esb-oracle", "physics-only", "partition-oracle"])
+def test_streamed_run_directory_is_the_in_memory_one(scenario, settings, tmp_path, monkeypatch):
     monkeypatch.setattr(stream_module, "CHUNK_ROWS", 40)
     monkeypatch.setattr(stream_module, "CHUNK_READS", 150)
     monkeypatch.setattr(journal_module, "CHUNK_ENTRIES", 7)
+    monkeypatch.setattr(beliefs_module, "BLOCK_ROWS", 5)
     runner = CliRunner()
     dirs = {}
     for mode in ("--stream", "--no-stream"):
         out = tmp_path / mode.strip("-")
-        res = runner.invoke(app, ["run", str(scenario), "--set", "duration_s=3", mode, "-q", "-o", str(out)])
+        sets = [arg for setting in settings for arg in ("--set", setting)]
+        res = runner.invoke(app, ["run", str(scenario), *sets, mode, "-q", "-o", str(out)])
         assert res.exit_code == 0, res.output
         dirs[mode] = out
     streamed, held = fingerprints(dirs["--stream"]), fingerprints(dirs["--no-stream"])
     assert sorted(streamed) == sorted(held)  # no spool or other file left behind
     assert streamed == held
     assert len((dirs["--stream"] / "robots.csv").read_text().splitlines()) > 2 * 40
+    if scenario is not PHYSICS_ONLY:  # several journal chunks crossed
+        assert (dirs["--stream"] / "messages.csv").read_text().count(",send,") > 3 * 7
+    if scenario is PARTITION:  # many belief blocks, drops by the partition, a crash in robot_faults
+        text = (dirs["--stream"] / "messages.csv").read_text()
+        assert text.count(",send,") > 50 * 7 and ",partition," in text
+        assert len((dirs["--stream"] / "beliefs.csv").read_text().splitlines()) > 20 * 5
+        summary = json.loads((dirs["--stream"] / "summary.json").read_text())
+        assert summary["robot_faults"] and summary["sync"]["segments"][0]["concluded"] == 8
 
 
 def test_streamed_result_writes_elsewhere_and_reads_its_rows_back(tmp_path):
@@ -123,3 +143,51 @@ def test_a_compacted_journal_costs_a_few_dozen_bytes_per_message(tmp_path, monke
 
     per_message = (held(20_000) - held(2_000)) / 18_000
     assert per_message < 120  # as (t, code, mid, receivers, dup) tuples it is about 400
+
+
+def test_a_journal_that_keeps_no_chunks_holds_its_messages_and_latencies_only(tmp_path, monkeypatch):
+    """Per message: its columns (32 bytes) and the tally's latency and kind of its 3 delivered copies."""
+    monkeypatch.setattr(journal_module, "CHUNK_ENTRIES", 1000)
+
+    def held(messages: int, keep: bool) -> int:
+        tally = MessageTally()
+        journal = MessageJournal(stream=tmp_path / f"m{messages}{keep}.csv", keep=keep, on_chunk=tally.add)
+        tracemalloc.start()
+        try:
+            for k in range(messages):
+                mid = journal.send(k * 0.01, k % 50, "vote", 24)
+                journal.record(k * 0.01 + 0.005, 1, mid, (k % 7, k % 11 + 7, k % 13 + 18))
+                journal.record(k * 0.01 + 0.006, 3, mid, (k % 5 + 31,))
+            return tracemalloc.get_traced_memory()[0]
+        finally:
+            tracemalloc.stop()
+            journal.close()
+
+    kept = (held(20_000, True) - held(2_000, True)) / 18_000
+    dropped = (held(20_000, False) - held(2_000, False)) / 18_000
+    assert dropped < 32 + 3 * 12 + 16 < kept
+
+
+def test_a_streamed_belief_log_holds_no_more_rows_for_a_longer_run(tmp_path, monkeypatch):
+    from syncsbc.pipeline.beliefs import BeliefLog
+    from syncsbc.protocols.base import ProtocolView
+
+    monkeypatch.setattr(beliefs_module, "BLOCK_ROWS", 256)
+    m, classes = 3, ("a", "b", "c")
+
+    def held(rows: int, out: Path) -> int:
+        log = BeliefLog(20, m, stream=out, classes=classes)
+        tracemalloc.start()
+        try:
+            for k in range(rows):  # a belief that changes every 2000 rows: few change points
+                one = np.eye(m)[(k // 2000) % m]
+                log.record(k * 0.01, k % 20, ProtocolView(P=one, I=one, b=one, s=one, anomaly=0.0))
+            gc.collect()  # np.savetxt leaves a class per call for the collector
+            return tracemalloc.get_traced_memory()[0]
+        finally:
+            tracemalloc.stop()
+            log.close()
+
+    short, long = held(2_000, tmp_path / "short.csv"), held(20_000, tmp_path / "long.csv")
+    assert long - short < 18_000 * (3 + 4 * m) * 8 / 20  # the rows held would take 20 times more
+    assert len((tmp_path / "long.csv").read_text().splitlines()) == 1 + 20_000

@@ -19,8 +19,11 @@ holds it at ``t_end``; a robot that does not is dropped, not counted), Delta is 
 robots kept, and messages are counted per robot while that robot does not hold its conclusion
 (summed over robots).
 
-:func:`belief_series` turns the belief log's rows into these step functions and :func:`sync_block`
-measures every behavior segment of a run (summary.json's ``sync``).
+:func:`belief_series` turns the belief log's rows into these step functions on one shared time grid;
+the ``robots_*`` forms take each robot's own step function instead (only its change times, so memory
+does not grow with robots x rows), and :func:`sync_block` measures every behavior segment of a run
+with them (summary.json's ``sync``; the robots' series from
+:class:`syncsbc.measure.belief_steps.BeliefSteps`).
 """
 
 from __future__ import annotations
@@ -127,11 +130,38 @@ def sync_metrics(
     if not 0 <= true_class < m:
         raise ValueError(f"true_class {true_class} out of range for {m} classes")
     t_end = float(max(times[-1] if times.size else t_gt, t_gt) if t_end is None else t_end)
+    return robots_sync_metrics(
+        [(times, b[i], s[i]) for i in range(n)], m, t_gt, true_class, t_end=t_end, message_times=message_times,
+        message_kinds=message_kinds, message_bytes=message_bytes,
+    )
+
+
+#: One robot's beliefs as a step function: (times (T_i,) increasing, b (T_i, M), s (T_i, M)) bool, each
+#: value held from its time on, empty before the first. Any grid containing the robot's own change times
+#: gives the same metrics.
+RobotSeries = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def robots_sync_metrics(
+    robots: Sequence[RobotSeries],
+    n_classes: int,
+    t_gt: float,
+    true_class: int,
+    *,
+    t_end: float,
+    message_times: Sequence[float] = (),
+    message_kinds: Sequence[str] = (),
+    message_bytes: Sequence[int] | None = None,
+) -> SyncMetrics:
+    """:func:`sync_metrics` from each robot's own step function (``RobotSeries``, one per robot)."""
+    n, m = len(robots), n_classes
+    if not 0 <= true_class < m:
+        raise ValueError(f"true_class {true_class} out of range for {m} classes")
     y = np.zeros(m, dtype=bool)
     y[true_class] = True
 
-    t_b = np.array([first_time(times, b[i], y) for i in range(n)])
-    t_star = np.array([first_time(times, s[i], y, t_gt) for i in range(n)])
+    t_b = np.array([first_time(t, b, y) for t, b, _ in robots])
+    t_star = np.array([first_time(t, s, y, t_gt) for t, _, s in robots])
     done = ~np.isnan(t_star)
     concluded = int(done.sum())
     if concluded == 0:
@@ -142,8 +172,9 @@ def sync_metrics(
     convergence = float(t_star.max()) if concluded == n and n > 0 else math.nan
 
     wrong = 0
-    for i in range(n):
-        named = s[i].any(axis=-1) & ~np.all(s[i] == y, axis=-1)
+    for times, _, s in robots:
+        s = np.asarray(s, dtype=bool).reshape(len(times), m)
+        named = s.any(axis=-1) & ~np.all(s == y, axis=-1)
         held_at_gt = np.searchsorted(times, t_gt, side="right") - 1
         after = times >= t_gt
         if held_at_gt >= 0:
@@ -172,7 +203,7 @@ def sync_metrics(
         formation_delay_s=t_b - t_gt,
         swarm_formation_delay_s=float(np.max(t_b) - t_gt) if n and not np.isnan(t_b).any() else math.nan,
         false_positives=int(np.sum(t_b < t_gt)),
-        sync_false_positives=int(sum(ever_before(times, s[i], y, t_gt) for i in range(n))),
+        sync_false_positives=int(sum(ever_before(t, s, y, t_gt) for t, _, s in robots)),
         wrong_sync=int(wrong),
         messages_total=_count(kinds, np.ones(len(kinds), dtype=bool)),
         messages_until_convergence=_count(kinds, until),
@@ -222,9 +253,28 @@ def authors_metrics(
     times = np.asarray(times, dtype=float)
     s = np.asarray(s, dtype=bool)
     n, _, m = s.shape
-    y = np.zeros(m, dtype=bool)
+    return robots_authors_metrics(
+        [(times, s[i]) for i in range(n)], m, true_class, t_start=t_start, t_end=t_end,
+        message_times=message_times, message_kinds=message_kinds, message_senders=message_senders,
+    )
+
+
+def robots_authors_metrics(
+    robots: Sequence[tuple[np.ndarray, np.ndarray]],
+    n_classes: int,
+    true_class: int,
+    *,
+    t_start: float,
+    t_end: float,
+    message_times: Sequence[float] = (),
+    message_kinds: Sequence[str] = (),
+    message_senders: Sequence[int] | None = None,
+) -> AuthorsSync:
+    """:func:`authors_metrics` from each robot's own (times, s) step function."""
+    n = len(robots)
+    y = np.zeros(n_classes, dtype=bool)
     y[true_class] = True
-    t_star = np.array([latest_conclusion(times, s[i], y, t_start, t_end) for i in range(n)])
+    t_star = np.array([latest_conclusion(t, s, y, t_start, t_end) for t, s in robots])
     kept = t_star[~np.isnan(t_star)]
     delta = float(kept.max() - kept.min()) if kept.size else None
     counts = None
@@ -235,11 +285,18 @@ def authors_metrics(
         if not (mt.shape[0] == senders.shape[0] == len(kinds)):
             raise ValueError("message_times, message_kinds and message_senders differ in length")
         held = np.zeros(mt.shape[0], dtype=bool)
-        if len(times) and mt.size:
-            k = np.searchsorted(times, mt, side="right") - 1
-            ok = (k >= 0) & (senders >= 0) & (senders < n)
-            match = np.stack([_holds(times, s[i], y) for i in range(n)]) if n else np.zeros((0, len(times)), bool)
-            held[ok] = match[senders[ok], k[ok]]
+        if mt.size:
+            ok = (senders >= 0) & (senders < n)
+            order = np.argsort(np.where(ok, senders, -1), kind="stable")
+            order = order[ok[order]]
+            bounds = np.searchsorted(senders[order], np.arange(n + 1))
+            for i, (times, s) in enumerate(robots):
+                mine = order[bounds[i] : bounds[i + 1]]
+                if not mine.size or not len(times):
+                    continue
+                k = np.searchsorted(times, mt[mine], side="right") - 1
+                # the sender's belief in force when it sent (none before its first value)
+                held[mine] = (k >= 0) & _holds(times, s, y)[np.maximum(k, 0)]
         counts = _count(kinds, ~held)
     return AuthorsSync(t_star=[None if math.isnan(t) else float(t) for t in t_star], concluded=int(kept.size),
                        delta_s=delta, messages_until_concluded=counts)
@@ -267,9 +324,7 @@ def belief_series(rows: np.ndarray, n_robots: int, n_classes: int) -> tuple[np.n
 
 
 def sync_block(
-    times: np.ndarray,
-    b: np.ndarray,
-    s: np.ndarray,
+    beliefs: Any,
     segments: Sequence[Any],
     classes: Sequence[str],
     *,
@@ -281,12 +336,15 @@ def sync_block(
     """summary.json's ``sync`` block: :func:`sync_metrics` for every behavior segment (objects with
     ``behavior``, ``start_s``, ``end_s`` and ``t_gt_s``, seconds), over the messages sent within it.
 
-    ``times``, ``b``, ``s``: the beliefs as from :func:`belief_series`; ``classes``: the class names in
-    belief-vector order. A segment without t_GT, of a behavior not among ``classes``, or of a run without
-    beliefs is unmeasured. ``message_*``: every broadcast (send time s, kind, size bytes, sending robot) in
-    send order; each measured segment also gets its :func:`authors_metrics` (``authors``).
+    ``beliefs``: each robot's step function (``beliefs.robots``, a ``RobotSeries`` per robot) and the
+    number of belief-log rows they came from (``beliefs.n_rows``), as
+    :class:`syncsbc.measure.belief_steps.BeliefSteps`; ``classes``: the class names in belief-vector
+    order. A segment without t_GT, of a behavior not among ``classes``, or of a run without belief rows
+    is unmeasured. ``message_*``: every broadcast (send time s, kind, size bytes, sending robot) in send
+    order; each measured segment also gets its :func:`authors_metrics` (``authors``).
     """
-    n = b.shape[0]
+    robots = beliefs.robots
+    n, m = len(robots), len(classes)
     index = {c: i for i, c in enumerate(classes)}
     send_t = np.asarray(message_times, dtype=float)
     kinds = list(message_kinds)
@@ -294,20 +352,20 @@ def sync_block(
     senders = None if message_senders is None else np.asarray(message_senders, dtype=np.int64)
     blocks = []
     for seg in segments:
-        if seg.t_gt_s is None or seg.behavior not in index or not len(times):
+        if seg.t_gt_s is None or seg.behavior not in index or not beliefs.n_rows:
             blocks.append(SyncSegment.unmeasured(seg.behavior, seg.start_s, n))
             continue
         in_seg = (send_t >= seg.start_s) & (send_t < seg.end_s)
-        metrics = sync_metrics(
-            times, b, s, seg.t_gt_s, index[seg.behavior], t_end=seg.end_s,
-            message_times=send_t[in_seg], message_kinds=[k for k, keep in zip(kinds, in_seg) if keep],
-            message_bytes=nbytes[in_seg],
+        seg_kinds = [k for k, keep in zip(kinds, in_seg) if keep]
+        metrics = robots_sync_metrics(
+            robots, m, seg.t_gt_s, index[seg.behavior], t_end=seg.end_s,
+            message_times=send_t[in_seg], message_kinds=seg_kinds, message_bytes=nbytes[in_seg],
         )
         segment = SyncSegment.of(seg.behavior, seg.start_s, metrics)
-        seg_kinds = [k for k, keep in zip(kinds, in_seg) if keep]
-        segment.authors = authors_metrics(
-            times, s, index[seg.behavior], t_start=seg.start_s, t_end=seg.end_s, message_times=send_t[in_seg],
-            message_kinds=seg_kinds, message_senders=None if senders is None else senders[in_seg],
+        segment.authors = robots_authors_metrics(
+            [(t, s) for t, _, s in robots], m, index[seg.behavior], t_start=seg.start_s, t_end=seg.end_s,
+            message_times=send_t[in_seg], message_kinds=seg_kinds,
+            message_senders=None if senders is None else senders[in_seg],
         )
         blocks.append(segment)
     return SyncBlock.of_segments(blocks)

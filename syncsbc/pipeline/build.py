@@ -83,11 +83,12 @@ def truth_port(kernel: Kernel, classes: tuple[str, ...]) -> Callable[[np.ndarray
 
 
 def build_onboard(scenario: Scenario, kernel: Kernel, journal: MessageJournal | None = None,
-                  stacks: str | None = None) -> Onboard:
+                  stacks: str | None = None, log: BeliefLog | None = None) -> Onboard:
     """The classifier, protocol stacks, fault timeline and radio of all robots of ``kernel``'s run,
     attached to it (its sensor reads feed the classifier, a crash halts the robot's motors). ``journal``:
     the medium's message journal (a streaming one); a new in-memory one by default. ``stacks``: "auto"
-    or "per-robot" (:func:`stack_factory`)."""
+    or "per-robot" (:func:`stack_factory`). ``log``: the belief log (a streaming one, for the classes
+    ``CLASSES``); a new in-memory one by default."""
     sc = scenario
     n = kernel.n
     streams = kernel.streams
@@ -124,7 +125,7 @@ def build_onboard(scenario: Scenario, kernel: Kernel, journal: MessageJournal | 
         new_stack=new_stack,
         medium=medium,
         faults=faults,
-        log=BeliefLog(n, m),
+        log=log if log is not None else BeliefLog(n, m),
         truth=truth_port(kernel, CLASSES),
         on_sync=kernel.schedule.on_sync_belief,
         halted=kernel.halted,

@@ -7,8 +7,9 @@ fault timeline, radio medium). After the kernel's run it adds the on-board part'
 blocks (:func:`.results.add_onboard_results`).
 
 Given the run directory (``out_dir``), a run whose rows would be large (:func:`.stream.should_stream`, or
-``stream=True``) streams robots.csv, tof.npz and messages.csv there as it goes (:mod:`.stream`); its
-result's ``write`` to the same directory then adds the other files.
+``stream=True``) streams robots.csv, tof.npz, messages.csv and beliefs.csv there as it goes
+(:mod:`.stream`; the journal and the belief log keep none of their rows, the journal's are tallied for
+the summary as they are written); its result's ``write`` to the same directory then adds the other files.
 """
 
 from __future__ import annotations
@@ -16,12 +17,15 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from ..core.classes import CLASSES
 from ..learn.card import check_scenario
+from ..measure.messages import MessageTally
 from ..measure.summary import WallBlock
 from ..net.journal import MessageJournal
 from ..scenario import Scenario
 from ..sim.kernel import Kernel, ProgressFn
 from ..sim.result import RunResult
+from .beliefs import BeliefLog
 from .build import build_onboard, runs_protocol
 from .onboard import Onboard
 from .results import add_onboard_results
@@ -42,14 +46,18 @@ class Simulation:
         protocol = runs_protocol(scenario)
         #: the run-directory stream of robots.csv and tof.npz, or None when rows are held in memory
         self.stream: RunStream | None = None
-        journal = None
+        #: the streamed journal's rows, counted as they are written (None when the journal holds them)
+        self.tally: MessageTally | None = None
+        journal = log = None
         if out_dir is not None and should_stream(scenario, stream):
             radius = scenario.network.radius_m if protocol else None
             self.stream = RunStream(out_dir, self.kernel.n, tof=scenario.output.tof_stream, radius_m=radius)
             self.kernel.recorder.sink = self.stream
-            if protocol:  # a physics-only run has no journal, so no messages.csv
-                journal = MessageJournal(stream=Path(out_dir) / "messages.csv")
-        self.onboard: Onboard | None = build_onboard(scenario, self.kernel, journal) if protocol else None
+            if protocol:  # a physics-only run has no journal or beliefs, so no messages.csv or beliefs.csv
+                self.tally = MessageTally()
+                journal = MessageJournal(stream=Path(out_dir) / "messages.csv", keep=False, on_chunk=self.tally.add)
+                log = BeliefLog(self.kernel.n, len(CLASSES), stream=Path(out_dir) / "beliefs.csv", classes=CLASSES)
+        self.onboard: Onboard | None = build_onboard(scenario, self.kernel, journal, log=log) if protocol else None
         self._startup_s = time.perf_counter() - started
 
     def run(self, progress: ProgressFn | None = None) -> RunResult:
@@ -75,7 +83,7 @@ class Simulation:
             result.streamed.update(self.stream.close())
             groups = self.stream.group_series()
         if self.onboard is not None:
-            add_onboard_results(result, self.onboard, self.scenario, groups)
+            add_onboard_results(result, self.onboard, self.scenario, groups, self.tally)
             result.summary.out_of_distribution = check_scenario(self.scenario)[1] or None
         loop_s = result.summary.wall_time_s or 0.0
         result.summary.wall_s = WallBlock(startup_s=round(self._startup_s, 6), loop_s=loop_s,
