@@ -41,10 +41,10 @@ LANGS = {"bash": "bash", "sh": "bash", "console": "bash", "python": "python"}
 SCRIPT = re.compile(r"^\s*(for|while|until|if|case)\s", re.M)  # a compound command: the block is one script
 FENCE = re.compile(r"^```(\w+)[^\n]*\n(.*?)^```", re.M | re.S)
 # (page, block index) -> the block reads what the previous block of the page wrote: run both in one item.
-JOINED = {("docs/classifier.md", 3)}
+JOINED = {("docs/classifier.md", 4)}
 # Items that simulate datasets and train models (docs/classifier.md's recipes) are the slowest even shortened
 # (about 2 and 3 CPU-minutes on a loaded 2-core machine): marked slow, and run in CI in SHORTER's form.
-HEAVY = {("docs/classifier.md", 0), ("docs/classifier.md", 2)}
+HEAVY = {("docs/classifier.md", 0), ("docs/classifier.md", 3)}
 UNSHORTENED_S = 60  # a command without a rule must be this quick (seconds of wall time)
 SHORTENED_S = 300  # limit for a shortened command
 
@@ -59,7 +59,7 @@ class Rule:
     extra: str = ""
 
 
-DATAGEN = ((r"--seeds [\d,]+", "--seeds 0"), (r"--robots \d+", "--robots 3"), (r"--variants \d+", "--variants 1"),
+DATAGEN = ((r"--seeds [\d,]+", "--seeds 0"), (r"--robots [\d:]+", "--robots 3"), (r"--variants \d+", "--variants 1"),
            (r"--duration 300", "--duration 250"), (r"--unconverged \w+", ""), (r"--controllers \S+", ""))
 SEEDS = ((r"for s in 0 1 2;", "for s in 0;"), (r"for s in 0 1;", "for s in 0;"), (r'seeds="0 1 2"', 'seeds="0"'),
          (r'seeds="0 1"', 'seeds="0"'))
@@ -77,9 +77,13 @@ SHORTER = [
     Rule(r"^syncsbc datagen data/(?!sbc8 )", "one seed of 3 robots running A1, C1 or D1, 250 s at most, one variant",
          subs=DATAGEN, extra="--unconverged keep --controllers A1,C1,D1"),
     Rule(r"^syncsbc datagen ", "one seed of 3 robots, 250 s at most", subs=DATAGEN, extra="--unconverged keep"),
-    Rule(r"^syncsbc (train|compare-models) ", "one epoch of a narrow model on few windows",
-         subs=((r"--epochs \d+", ""), (r"--width \d+", ""), (r"--train-stride \d+", "")),
+    Rule(r"^syncsbc (train|compare-models) ", "one epoch of a narrow model on few windows, two seeds at most",
+         subs=((r"--epochs \d+", ""), (r"--width \d+", ""), (r"--train-stride \d+", ""),
+               (r"--seeds [\d,]+", "--seeds 0,1")),
          extra="--epochs 1 --width 8 --train-stride 2400"),
+    Rule(r"^syncsbc evaluate .*--conditions ", "the paper-arena condition only, one episode of D1, 120 s",
+         subs=((r"--seeds [\d,]+", ""),),
+         extra='--only "paper arena 1.71 x 1.42 m" --seeds 1000 --duration 120 --controllers D1'),
     Rule(r"duration_s=90", "9 simulated seconds", subs=((r"duration_s=90", "duration_s=9"),)),
     # calibration recipes of docs/metrics.md (scripts: loops over scenarios and seeds): one seed per scenario;
     # the 100- and 1000-robot ones with 20 and 30 robots, each run just past its annotated stabilization time

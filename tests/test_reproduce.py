@@ -399,7 +399,8 @@ def test_sbc_is_reproduced_only_when_the_tcn_leads_beyond_the_error_bars(monkeyp
         (comparison(0.98, 0.002, 0.97, 0.003), claims.REPRODUCED, "sbc.reproduced"),   # 1 point > 0.5
         (comparison(0.98, 0.006, 0.975, 0.004), claims.PARTLY, "sbc.within"),          # 0.5 point < 1.0
         (comparison(0.98, 0.0, 0.97, 0.0, seeds=1), claims.PARTLY, "sbc.within"),      # one seed: no error bars
-        (comparison(0.97, 0.002, 0.98, 0.003), claims.PARTLY, "sbc.close"),            # the CNN leads
+        (comparison(0.975, 0.002, 0.977, 0.003), claims.PARTLY, "sbc.tied"),            # the CNN leads, inside
+        (comparison(0.97, 0.002, 0.98, 0.003), claims.PARTLY, "sbc.close"),            # the CNN leads, beyond
     ):
         monkeypatch.setattr(claims, "architectures", lambda cmp=cmp: cmp)
         finding = claims.judge_sbc({})

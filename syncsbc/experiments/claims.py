@@ -151,7 +151,8 @@ def _pm(comparison: dict[str, Any], arch: str) -> str:
 def judge_sbc(_results: dict[str, Result]) -> Finding:
     """Reproduced when the card's test accuracy is above 95% and the TCN's mean accuracy leads the comparison
     by more than the two leaders' standard deviations over training seeds together (their error bars do not
-    overlap); partly when > 95% holds but the TCN does not lead, or leads within the error bars."""
+    overlap); partly when > 95% holds but the TCN leads within the error bars, trails the best within them
+    (tied), or trails it beyond them."""
     acc = float(model_card()["test"]["accuracy"])
     comparison = architectures()
     ranking = architecture_ranking(comparison)
@@ -171,6 +172,10 @@ def judge_sbc(_results: dict[str, Result]) -> Finding:
                                                     "seeds": seeds}))
     top = _list(ranking[:3], lambda kv: _pm(comparison, kv[0]))
     tcn_rank = [a for a, _ in ranking].index("tcn") + 1
+    bars = float(res["tcn"].get("accuracy_sd") or 0.0) + float(res[best].get("accuracy_sd") or 0.0)
+    if seeds > 1 and best_acc - float(res["tcn"]["accuracy"]) <= bars:
+        return _finding(held, ours, ("sbc.tied", {"top": top, "tcn": _pm(comparison, "tcn"), "best": _pm(comparison, best),
+                                                  "seeds": seeds}))
     return _finding(held, ours, ("sbc.close", {"top": top, "gap_points": 100 * (best_acc - ranking[2][1]),
                                                "streams": comparison.get("streams"), "seeds": seeds,
                                                "tcn": _pm(comparison, "tcn"), "tcn_rank": tcn_rank}))
