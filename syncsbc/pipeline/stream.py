@@ -5,9 +5,11 @@ writes them out in chunks: ``robots.csv`` grows line by line (the same bytes as 
 array at the end: ``np.savetxt`` formats row by row), and ToF reads go to a spool file, sorted by robot
 within each chunk, from which ``tof.npz`` is assembled at the end one robot's array at a time (the same
 arrays, in the same member order, as ``np.savez_compressed`` of the in-memory streams). The message
-journal streams its own ``messages.csv`` (:class:`syncsbc.net.journal.MessageJournal` with ``stream``).
-What the summary needs from the robot rows (the communication groups at every sample) is computed
-block by block as they arrive.
+journal streams its own ``messages.csv`` and the belief log its ``beliefs.csv``, neither keeping its
+rows (:class:`syncsbc.net.journal.MessageJournal` with ``stream`` and ``keep=False``,
+:class:`syncsbc.pipeline.beliefs.BeliefLog` with ``stream``; :class:`.simulation.Simulation` opens
+them). What the summary needs from the robot rows (the communication groups at every sample) is
+computed block by block as they arrive.
 
 Held in memory at any time: at most ``CHUNK_ROWS`` robot rows, ``CHUNK_READS`` ToF reads, one robot's
 ToF stream while ``tof.npz`` is written, per spooled chunk its offset, and per sample one group count.
