@@ -1,17 +1,20 @@
-"""The array-backed Sample-and-Hold stacks (syncsbc.protocols.vector) equal the per-robot ones.
+"""The array-backed stacks (syncsbc.protocols.vector) equal the per-robot ones.
 
-Random traces (hypothesis) drive both implementations of SampleHold, PureSH, ESB and ESI through the
-same harness - predictions, deliveries over a changing graph with loss, delay (reordering) and
+Random traces (hypothesis) drive both implementations of SampleHold, PureSH, ESB, ESI, Averaging,
+EntropyFusion and NeighbourVariance through the same harness - predictions, deliveries over a changing graph with loss, delay (reordering) and
 duplicates, late boots, clock offsets and drift, crashes and restarts with and without state - and
 every event each robot handled must give the same actions (messages, timers, beliefs) at the same
 local times and the same view afterwards, float for float. Plus the neighbour table alone against
-``NeighbourTable``, the ||x||^2 the bank computes against the per-robot ``d @ d``, and the simulator's
-choice of implementation.
+``NeighbourTable``, the ||x||^2 the bank computes against the per-robot ``d @ d``, the periodic rules
+alone against theirs on random inputs, and the simulator's choice of implementation.
 """
 
 from __future__ import annotations
 
+import json
 import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -23,13 +26,19 @@ from syncsbc.protocols import ESB, PredictionReady, Started, make_stack
 from syncsbc.protocols.neighbours import NeighbourTable
 from syncsbc.protocols.vector import StackBank, VectorESB, bank_bytes, vector_factory
 from syncsbc.protocols.trigger import self_disagreement
+from syncsbc.protocols.belief.averaging import AveragingBelief
+from syncsbc.protocols.belief.entropy import EntropyFusionBelief
+from syncsbc.protocols.belief.variance import NeighbourVarianceBelief
 from syncsbc.protocols.vector.bank import BankTable, squared_distance, sum_squares, total_disagreement
+from syncsbc.protocols.vector.periodic import BankAveragingBelief, BankEntropyBelief, BankVarianceBelief
 from syncsbc.testing import Harness
 from syncsbc.testing.graphs import ScriptedGraph, StaticGraph
 from syncsbc.testing.network import GraphNetwork
 
 M = 3
-STACKS = ("sample_hold", "pure_sh", "esb", "esi")
+SAMPLE_HOLD = ("sample_hold", "pure_sh", "esb", "esi")
+PERIODIC = ("averaging", "entropy", "variance")
+STACKS = SAMPLE_HOLD + PERIODIC
 
 
 def exact(x) -> str:
@@ -98,17 +107,24 @@ def specs(draw):
         crashes.append(CrashEvent(down, robot, True, False))
         crashes.append(CrashEvent(down + draw(st.floats(0.1, 4.0)), robot, False, draw(st.booleans())))
     crashes.sort(key=lambda ev: ev.time_s)
+    stack = draw(st.sampled_from(STACKS))
     components = {
         "consensus": {"step_s": draw(st.sampled_from([0.5, 0.3])),
                       "neighbour_ttl_s": draw(st.sampled_from([3.0, 1.0, 0.7]))},
         "smoothing": {"init": draw(st.sampled_from(["zero", "first"])),
                       "ramp_steps": draw(st.sampled_from([150, 5, 0]))},
-        "trigger": {"sigma": draw(st.sampled_from([0.02211, 0.0, 0.5])),
-                    "min_interval_s": draw(st.sampled_from([0.0, 0.0, 1.2]))},
-        "belief": {"hyst": draw(st.integers(1, 5)), "tau": draw(st.sampled_from([0.616, 0.45]))},
+        "belief": {"hyst": draw(st.integers(1, 5))},
     }
+    if stack in SAMPLE_HOLD:
+        components["trigger"] = {"sigma": draw(st.sampled_from([0.02211, 0.0, 0.5])),
+                                 "min_interval_s": draw(st.sampled_from([0.0, 0.0, 1.2]))}
+        components["belief"]["tau"] = draw(st.sampled_from([0.616, 0.45]))
+    elif stack == "variance":
+        components["belief"].update(on=draw(st.sampled_from([0.5, 0.35])), max_d=draw(st.sampled_from([0.2, 0.02, 1.0])))
+    else:  # averaging, entropy: thresholds the runs cross both ways
+        components["belief"].update(on=draw(st.sampled_from([0.5, 0.6, 0.4])), off=draw(st.sampled_from([0.3, 0.2])))
     return {
-        "stack": draw(st.sampled_from(STACKS)),
+        "stack": stack,
         "components": components,
         "n": n,
         "graph": ScriptedGraph(tuple(spans)),
@@ -126,7 +142,7 @@ def specs(draw):
     }
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(specs())
 def test_random_traces_are_identical(spec):
     config = {"stack": spec["stack"], **spec["components"]}
@@ -137,7 +153,7 @@ def test_random_traces_are_identical(spec):
         assert a == b, f"event {i} of {len(per_robot)} differs"
 
 
-@pytest.mark.parametrize("stack", ["esb", "esi"])
+@pytest.mark.parametrize("stack", ["esb", "esi", "averaging", "entropy", "variance"])
 def test_a_busy_swarm_is_identical(stack):
     """A denser, longer run per stack, with every kind of fault at once (a fixed trace)."""
     n = 8
@@ -229,6 +245,45 @@ def test_sum_of_squares_is_the_per_robot_dot(m):
     assert per_robot == total_disagreement(own, states)
 
 
+# --------------------------------------------------------------------------- the periodic rules alone
+
+@st.composite
+def rule_steps(draw):
+    """(M, steps): M classes (3, the unrolled case, or another), each step an own P and K heard vectors."""
+    m = draw(st.sampled_from([3, 3, 2, 5]))
+    probabilities = st.lists(st.floats(0.0, 1.0), min_size=m, max_size=m)
+    return m, draw(st.lists(st.tuples(probabilities, st.lists(probabilities, max_size=8)), min_size=1, max_size=12))
+
+
+@settings(max_examples=300)
+@given(rule_steps(), st.sampled_from([0.6, 0.3]), st.integers(1, 3))
+def test_bank_averaging_and_variance_rules_equal_theirs(case, on, hyst):
+    """x_i, d, the counts and b of the bank's rules equal the per-robot rules' bit for bit, step by step."""
+    m, steps = case
+    avg, bank_avg = AveragingBelief(m, on, 0.4 * on, hyst), BankAveragingBelief(np.zeros(m), on, 0.4 * on, hyst)
+    var, bank_var = NeighbourVarianceBelief(m, on, 0.2, 0.05, 0.3, hyst), BankVarianceBelief(m, on, 0.2, 0.05, 0.3, hyst)
+    for own, heard in steps:
+        P, rows = np.array(own), np.array(heard, dtype=float).reshape(len(heard), m)
+        assert avg.update(P, list(rows)) == bank_avg.update(P, rows)
+        assert exact(avg.x) == exact(bank_avg.x) and avg.counter.counts == bank_avg.counter.counts
+        assert var.update(P, list(rows)) == bank_var.update(P, rows)
+        assert exact(var.d) == exact(bank_var.d) and var.counter.counts == bank_var.counter.counts
+
+
+@settings(max_examples=300)
+@given(st.lists(st.tuples(st.lists(st.floats(0.0, 1.0), min_size=M, max_size=M), st.lists(st.tuples(st.integers(0, M - 1), st.floats(0.0, 1.0)), max_size=8)),
+                min_size=1, max_size=12), st.sampled_from([0.5, 0.2]))
+def test_bank_entropy_rule_equals_theirs(steps, on):
+    ent, bank_ent = EntropyFusionBelief(M, on, 0.5 * on, 2), BankEntropyBelief(np.zeros(M), on, 0.5 * on, 2)
+    for own, heard in steps:
+        P = np.array(own)
+        rows = np.array([(float(k), c) for k, c in heard]).reshape(len(heard), 2)
+        assert ent.update(P, heard) == bank_ent.update(P, rows)
+        assert exact(ent.support) == exact(bank_ent.support) and ent.counter.counts == bank_ent.counter.counts
+        assert bank_ent.update(P, rows, own=ent.choice(P)) == ent.update(P, heard)
+        assert exact(ent.support) == exact(bank_ent.support)
+
+
 # --------------------------------------------------------------------------- who runs what
 
 
@@ -238,7 +293,8 @@ def test_the_simulator_uses_the_bank_for_builtin_stacks_only(monkeypatch):
         factory = stack_factory({"stack": name}, 4, M)
         assert factory.bank is not None and isinstance(factory(0), type(make_stack({"stack": name}, 0, M)))
     assert isinstance(stack_factory({"stack": "esb"}, 4, M)(1), VectorESB)
-    for config in ({"stack": "averaging"}, {"stack": "entropy"}, {"stack": "esb", "rules": "authors"},
+    assert stack_factory({"stack": "entropy"}, 4, M).bank.state.shape == (4, 4, 2)
+    for config in ({"stack": "esb", "rules": "authors"}, {"stack": "averaging", "rules": "authors"},
                    {"stack": "syncsbc.protocols.examples.esb_entropy:EntropyESB"}):
         factory = stack_factory(config, 4, M)
         assert factory.bank is None and vector_factory(config, 4, M) is None
@@ -248,6 +304,22 @@ def test_the_simulator_uses_the_bank_for_builtin_stacks_only(monkeypatch):
     assert type(stack_factory({"stack": "esb"}, 4, M)(0)) is ESB
     with pytest.raises(ValueError, match="stacks must be one of"):
         stack_factory({"stack": "esb"}, 4, M, "fast")
+
+
+@pytest.mark.parametrize("stack", PERIODIC)
+def test_a_run_directory_is_the_same_with_either(stack, monkeypatch, tmp_path):
+    """The run-directory fixtures run no periodic stack; here a scenario running one writes the same files
+    (beliefs, messages, metrics, summary) with the bank as with the per-robot classes."""
+    sys.path.insert(0, str(Path(__file__).parent / "fixtures"))
+    import rundir_identity
+
+    case = ("scenarios/examples/esb-oracle-aggregation.yaml", ["duration_s=30", f"protocol.stack={stack}"])
+    runs = {}
+    for mode in ("per-robot", "auto"):
+        monkeypatch.setenv("SYNCSBC_STACKS", mode)
+        runs[mode] = rundir_identity.fingerprint_run(*case, tmp_path / mode)
+    assert runs["per-robot"] == runs["auto"] and "messages.csv" in runs["auto"]
+    assert json.loads((tmp_path / "auto" / "summary.json").read_text())["messages"]["delivered"] > 1000
 
 
 def test_robots_own_their_rows_and_a_fresh_instance_resets_them():

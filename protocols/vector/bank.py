@@ -7,7 +7,9 @@ robot j; the bookkeeping beside it, heard time, sequence number and arrival time
 numbers per neighbour that every message updates, kept in each robot's table). The per-robot views
 below (:class:`BankEwma`, :class:`BankTable`, :class:`BankTrigger`) have the API of the per-robot
 classes (``smoothing.Ewma``, ``neighbours.NeighbourTable``, ``trigger.EventTrigger``) and the same
-rules, on their robot's rows.
+rules, on their robot's rows. The periodic rules (``periodic``: averaging, entropy fusion, neighbour
+variance) keep the vector they show (x_i, the support, the shared P_i) in ``held`` and the values heard
+from their neighbours in ``state`` (``width`` values each: M, or 2 for entropy fusion's (k_j, c_j)).
 
 Robots step at their own (local, jittered) times, so a step stays one robot's: one purge check and one
 copy of its live neighbours' states out of its rows, then the sums, instead of a Python loop over
@@ -18,7 +20,7 @@ runs in ascending id order from 0.0, and each ||x||^2 is x_0 x_0 + x_1 x_1 + ...
 ``protocols``. The hysteresis counts stay per robot (``HysteresisCounter``, M Python ints): as a numpy
 row the counter step measured 2.3x slower.
 
-Memory: about 8 M N^2 bytes (24 MB at 1000 robots, M = 3); :func:`bank_bytes` tells.
+Memory: about 8 W N^2 bytes (W = M or 2; 24 MB at 1000 robots, M = 3); :func:`bank_bytes` tells.
 """
 
 from __future__ import annotations
@@ -31,23 +33,28 @@ from ..trigger import EventTrigger
 _NEVER = float("-inf")
 
 
-def bank_bytes(n_robots: int, n_classes: int) -> int:
-    """Bytes a :class:`StackBank` of ``n_robots`` robots and ``n_classes`` classes allocates."""
+def bank_bytes(n_robots: int, n_classes: int, width: int | None = None) -> int:
+    """Bytes a :class:`StackBank` of ``n_robots`` robots, ``n_classes`` classes and neighbour values of
+    ``width`` (default ``n_classes``) allocates."""
     n, m = int(n_robots), int(n_classes)
-    return n * n * 8 * m + n * m * (8 + 8)
+    w = m if width is None else int(width)
+    return n * n * 8 * w + n * m * (8 + 8)
 
 
 class StackBank:
-    """Stage-1 state of ``n_robots`` robots with ``n_classes`` classes, one row per robot."""
+    """Stage-1 state of ``n_robots`` robots with ``n_classes`` classes, one row per robot; each
+    neighbour's stored value has ``width`` entries (default ``n_classes``: a held state I_j, an x_j, a
+    P_j; 2 for entropy fusion's (k_j, c_j))."""
 
-    def __init__(self, n_robots: int, n_classes: int):
+    def __init__(self, n_robots: int, n_classes: int, width: int | None = None):
         n, m = int(n_robots), int(n_classes)
-        if n < 1 or m < 2:
-            raise ValueError("a bank needs at least 1 robot and 2 classes")
-        self.n_robots, self.n_classes = n, m
+        w = m if width is None else int(width)
+        if n < 1 or m < 2 or w < 1:
+            raise ValueError("a bank needs at least 1 robot, 2 classes and 1 value per neighbour")
+        self.n_robots, self.n_classes, self.width = n, m, w
         self.P = np.zeros((n, m))  #: smoothed prediction P_i
-        self.held = np.zeros((n, m))  #: held state I_i (meaningful once the trigger fired)
-        self.state = np.zeros((n, n, m))  #: [i, j]: the last held state I_j that i stored
+        self.held = np.zeros((n, m))  #: held state I_i (or x_i, the support, the shared P_i)
+        self.state = np.zeros((n, n, w))  #: [i, j]: the last value (I_j, ...) that i stored from j
 
 
 def sum_squares(D: np.ndarray) -> np.ndarray:

@@ -1,18 +1,21 @@
-"""The Sample-and-Hold stacks (SampleHold, PureSH, ESB, ESI) on a :class:`~.bank.StackBank`.
+"""Our built-in stacks on a :class:`~.bank.StackBank`: the Sample-and-Hold ones (SampleHold, PureSH, ESB,
+ESI) and the periodic Stage-1 ones (Averaging, EntropyFusion, NeighbourVariance).
 
 Each class here is its per-robot stack (a subclass: same Stage 2, same actions, same messages) whose
-EWMA, neighbour table and event trigger are the bank's rows for its robot, and whose Stage-1 step is
-one pass over those rows (:class:`BankSampleHoldStage1`). Equal to the per-robot
-stacks event for event (tests/test_vector_stacks.py); the simulator uses them for these built-in
-stacks (``syncsbc.pipeline.build``).
+EWMA and neighbour table are the bank's rows for its robot, and whose Stage 1 is the bank-backed twin
+of its component (:class:`BankSampleHoldStage1` here, with the event trigger's I_i in the bank; the
+periodic rules in ``periodic``), one pass over those rows per step. Equal to the per-robot stacks
+event for event (tests/test_vector_stacks.py); the simulator uses them for these built-in stacks
+(``syncsbc.pipeline.build``).
 
 Build them with ``vector_factory(config, n_robots, n_classes)`` (None for any other stack), or as
-``VectorESB(robot_id, n_classes, bank=bank, **components)``.
+``VectorESB(robot_id, n_classes, bank=bank, **components)`` (a bank of ``state_width`` values per
+neighbour: ``VectorEntropyFusion.BANK_STAGE1.state_width(M)`` is 2).
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, ClassVar, Mapping
 
 import numpy as np
 
@@ -21,8 +24,9 @@ from ..belief.sample_hold import SampleHoldBelief, SampleHoldStage1
 from ..belief.stage import Stage1Step
 from ..registry import DEFAULT_RULES, DEFAULT_STACK, _as_dict, resolve
 from ..stacks import ESB, ESI, PureSH
-from ..stage1 import BeliefStack, SampleHold
+from ..stage1 import Averaging, BeliefStack, EntropyFusion, NeighbourVariance, SampleHold
 from .bank import BankEwma, BankTable, BankTrigger, StackBank, total_disagreement
+from .periodic import BankAveragingStage1, BankEntropyStage1, BankVarianceStage1
 
 
 class FastSampleHoldBelief(SampleHoldBelief):
@@ -40,6 +44,11 @@ class FastSampleHoldBelief(SampleHoldBelief):
 class BankSampleHoldStage1(SampleHoldStage1):
     """``SampleHoldStage1`` on the bank: one scan of the robot's neighbour rows per step (n_i before
     the sample, and after it only when the trigger fired: otherwise I_i and the states are unchanged)."""
+
+    @staticmethod
+    def state_width(n_classes: int) -> int:
+        """Values per neighbour its table holds: I_j, M of them."""
+        return int(n_classes)
 
     def __init__(self, n_classes, params, table: BankTable, *, etc=False, bank: StackBank, robot: int):
         super(SampleHoldStage1, self).__init__(n_classes, params, table, etc=etc)
@@ -64,15 +73,17 @@ class BankSampleHoldStage1(SampleHoldStage1):
 
 
 class Banked(BeliefStack):
-    """Mixin for a Sample-and-Hold ``BeliefStack``: its EWMA, table and Stage 1 live in ``bank``
-    (keyword ``bank``; the robot's rows are reset at construction and at every Started)."""
+    """Mixin for one of our ``BeliefStack`` classes: its EWMA, table and Stage 1 (``BANK_STAGE1``, the
+    bank-backed twin of its ``STAGE1``) live in ``bank`` (keyword ``bank``; the robot's rows are reset
+    at construction and at every Started)."""
 
-    STAGE1 = SampleHoldStage1
+    BANK_STAGE1: ClassVar[type] = BankSampleHoldStage1
 
     def __init__(self, robot_id: int, n_classes: int, *, bank: StackBank, **components: Any):
-        if int(n_classes) != bank.n_classes or not 0 <= int(robot_id) < bank.n_robots:
-            raise ValueError(f"robot {robot_id} with {n_classes} classes does not fit a bank of "
-                             f"{bank.n_robots} robots x {bank.n_classes} classes")
+        width = self.BANK_STAGE1.state_width(int(n_classes))
+        if int(n_classes) != bank.n_classes or not 0 <= int(robot_id) < bank.n_robots or bank.width != width:
+            raise ValueError(f"robot {robot_id} with {n_classes} classes and {width} values per neighbour does not "
+                             f"fit a bank of {bank.n_robots} robots x {bank.n_classes} classes x {bank.width} values")
         self.bank = bank
         super().__init__(robot_id, n_classes, **components)
 
@@ -82,9 +93,9 @@ class Banked(BeliefStack):
         self.table = BankTable(self.bank, r, p.consensus.neighbour_ttl_s)
         super()._init_components(now)
 
-    def make_stage1(self) -> BankSampleHoldStage1:
-        return BankSampleHoldStage1(self.n_classes, self.params, self.table, etc=self.ETC,
-                                    bank=self.bank, robot=self.robot_id)
+    def make_stage1(self):
+        return self.BANK_STAGE1(self.n_classes, self.params, self.table, etc=self.ETC,
+                                bank=self.bank, robot=self.robot_id)
 
 
 class VectorSampleHold(Banked, SampleHold):
@@ -103,20 +114,40 @@ class VectorESI(Banked, ESI):
     """``ESI`` on a bank."""
 
 
+class VectorAveraging(Banked, Averaging):
+    """``Averaging`` on a bank."""
+
+    BANK_STAGE1 = BankAveragingStage1
+
+
+class VectorEntropyFusion(Banked, EntropyFusion):
+    """``EntropyFusion`` on a bank (of state width 2)."""
+
+    BANK_STAGE1 = BankEntropyStage1
+
+
+class VectorNeighbourVariance(Banked, NeighbourVariance):
+    """``NeighbourVariance`` on a bank."""
+
+    BANK_STAGE1 = BankVarianceStage1
+
+
 #: per-robot built-in stack -> its bank-backed twin
 VECTOR_STACKS: dict[type[Protocol], type[Banked]] = {
     SampleHold: VectorSampleHold,
     PureSH: VectorPureSH,
     ESB: VectorESB,
     ESI: VectorESI,
+    Averaging: VectorAveraging,
+    EntropyFusion: VectorEntropyFusion,
+    NeighbourVariance: VectorNeighbourVariance,
 }
 
 
 def vector_factory(config: Mapping[str, Any] | Any, n_robots: int, n_classes: int) -> Callable[[int], Protocol] | None:
     """``factory(robot)`` building robot ``robot``'s bank-backed stack (all on one new bank), as
     ``make_stack(config, robot, n_classes)`` would build the per-robot one; None when ``config`` names
-    a stack with no bank-backed twin (a user ``module:Class``, the authors' rules, a Stage-1 rule other
-    than Sample-and-Hold)."""
+    a stack with no bank-backed twin (a user ``module:Class``, the authors' rules)."""
     data = _as_dict(config)
     name = str(data.pop("stack", DEFAULT_STACK))
     rules = str(data.pop("rules", DEFAULT_RULES))
@@ -126,7 +157,7 @@ def vector_factory(config: Mapping[str, Any] | Any, n_robots: int, n_classes: in
     cls = VECTOR_STACKS.get(resolve(name, rules))
     if cls is None:
         return None
-    bank = StackBank(n_robots, n_classes)
+    bank = StackBank(n_robots, n_classes, cls.BANK_STAGE1.state_width(int(n_classes)))
     kwargs = {**data, **extra}
 
     def factory(robot: int) -> Protocol:
