@@ -11,8 +11,11 @@
 
 Both parts print the load average; ratios are taken within this run.
 
-    python benchmarks/bench_stacks.py [--repeats N] [--sizes 8,100,1000] [--stacks esb,esi] [--loop-s S]
+    python benchmarks/bench_stacks.py [--repeats N] [--sizes 8,100,1000] [--stacks esb,esi|all] [--loop-s S]
                                       [--loop-repeats K] [--json PATH]
+    python benchmarks/bench_stacks.py --quick   # every stack with a twin, 100 and 1000 robots, no loop
+
+``--stacks all`` is every stack ``vector_factory`` has a twin for (our seven built-in stacks).
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from syncsbc.protocols.registry import make_stack
+from syncsbc.protocols.registry import STACKS, make_stack
 from syncsbc.protocols.vector import vector_factory
 from syncsbc.testing import Harness, noisy_predictions
 from syncsbc.testing.graphs import StaticGraph
@@ -62,6 +65,11 @@ def replay(factory, logs) -> float:
     return time.process_time() - c0
 
 
+def twinned() -> list[str]:
+    """The built-in stacks (our rules) that have a bank-backed twin."""
+    return [name for name in STACKS if vector_factory({"stack": name}, 2, M) is not None]
+
+
 def stacks_alone(stack: str, n: int, horizon_s: float, repeats: int) -> dict:
     logs = record(stack, n, horizon_s)
     per_robot, bank = [], []
@@ -94,17 +102,22 @@ def main() -> None:
     ap.add_argument("--loop-s", type=float, default=60.0, help="simulated seconds of the 1000-robot run (0: skip)")
     ap.add_argument("--loop-repeats", type=int, default=2, help="1000-robot runs per implementation")
     ap.add_argument("--json", help="write results here")
+    ap.add_argument("--quick", action="store_true",
+                    help="every twinned stack at 100 and 1000 robots (15 / 5 simulated s), 3 repeats, no loop")
     args = ap.parse_args()
+    if args.quick:
+        args.stacks, args.sizes, args.repeats, args.loop_s = "all", "100,1000", 3, 0.0
+    stacks = twinned() if args.stacks == "all" else args.stacks.split(",")
     out: dict = {"load_before": os.getloadavg(), "stacks": [], "loop": None}
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
-    print(f"{'stack':6} {'robots':>6} {'events':>8} {'per-robot cpu/sim s':>20} {'bank cpu/sim s':>15} "
+    print(f"{'stack':11} {'robots':>6} {'events':>8} {'per-robot cpu/sim s':>20} {'bank cpu/sim s':>15} "
           f"{'bank/per-robot':>15}")
-    for stack in args.stacks.split(","):
+    for stack in stacks:
         for n in (int(s) for s in args.sizes.split(",")):
-            horizon = 30.0 if n <= 100 else 10.0
+            horizon = (30.0 if n <= 100 else 10.0) / (2 if args.quick else 1)
             row = stacks_alone(stack, n, horizon, args.repeats)
             out["stacks"].append(row)
-            print(f"{stack:6} {n:6d} {row['events']:8d} {row['per_robot_cpu_per_sim_s']:20.4f} "
+            print(f"{stack:11} {n:6d} {row['events']:8d} {row['per_robot_cpu_per_sim_s']:20.4f} "
                   f"{row['bank_cpu_per_sim_s']:15.4f} {row['bank_over_per_robot']:15.2f}", flush=True)
     if args.loop_s > 0:
         runs: dict[str, list[float]] = {"per-robot": [], "auto": []}
