@@ -177,13 +177,16 @@ def test_a_streamed_belief_log_holds_no_more_rows_for_a_longer_run(tmp_path, mon
 
     def held(rows: int, out: Path) -> int:
         log = BeliefLog(20, m, stream=out, classes=classes)
-        tracemalloc.start()
+        tracemalloc.start(32)
         try:
             for k in range(rows):  # a belief that changes every 2000 rows: few change points
                 one = np.eye(m)[(k // 2000) % m]
                 log.record(k * 0.01, k % 20, ProtocolView(P=one, I=one, b=one, s=one, anomaly=0.0))
             gc.collect()  # np.savetxt leaves a class per call for the collector
-            return tracemalloc.get_traced_memory()[0]
+            # only what the log's own code allocated (threads other tests left running allocate too)
+            mine = tracemalloc.take_snapshot().filter_traces(
+                [tracemalloc.Filter(True, beliefs_module.__file__, all_frames=True)])
+            return sum(t.size for t in mine.traces)
         finally:
             tracemalloc.stop()
             log.close()
