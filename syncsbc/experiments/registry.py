@@ -78,9 +78,11 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in [
     Experiment("anomaly-halted-oracle", "anomaly-halted-oracle.yaml",
                "Anomaly scenario 1 with the oracle classifier (diagnostic)", "anomaly",
                Quick(1, {}, {"protocol.stack": ["esb"]}), keep_runs=True,
-               about="Why scenario 1 does not reproduce with the bundled TCN: the same runs with the oracle "
-                     "classifier, which knows no behavior for the halted robot and so gives it uninformative "
-                     "predictions, as a classifier that does not recognise its history would."),
+               about="How scenario 1 depends on the classifier: the same runs with the oracle classifier, which "
+                     "knows no behavior for the halted robot and so gives it uninformative predictions, as a "
+                     "classifier that does not recognise its history would (the bundled TCN before its retraining "
+                     "on randomised conditions read the halted robot's stream as dispersal, and scenario 1 did "
+                     "not reproduce with it)."),
     Experiment("anomaly-controller", "anomaly-controller.yaml",
                "Anomaly scenario 2: robots 0 and 5 on A1 among C1", "anomaly",
                Quick(1, {}, {"protocol.stack": ["esb"]}), keep_runs=True),
