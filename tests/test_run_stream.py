@@ -10,7 +10,6 @@ that keeps no chunks and a streamed belief log less.
 
 from __future__ import annotations
 
-import gc
 import json
 import sys
 import tracemalloc
@@ -168,29 +167,46 @@ def test_a_journal_that_keeps_no_chunks_holds_its_messages_and_latencies_only(tm
     assert dropped < 32 + 3 * 12 + 16 < kept
 
 
-def test_a_streamed_belief_log_holds_no_more_rows_for_a_longer_run(tmp_path, monkeypatch):
-    from syncsbc.pipeline.beliefs import BeliefLog
-    from syncsbc.protocols.base import ProtocolView
+_HELD_BY_THE_LOG = """
+import gc, sys, tracemalloc
+from pathlib import Path
+import numpy as np
+from syncsbc.pipeline import beliefs
+from syncsbc.protocols.base import ProtocolView
+beliefs.BLOCK_ROWS = 256
+m, out = 3, Path(sys.argv[1])
 
-    monkeypatch.setattr(beliefs_module, "BLOCK_ROWS", 256)
-    m, classes = 3, ("a", "b", "c")
+def held(rows, path):
+    log = beliefs.BeliefLog(20, m, stream=path if stream else None, classes=("a", "b", "c"))
+    tracemalloc.start()
+    try:
+        for k in range(rows):  # a belief that changes every 2000 rows: few change points
+            one = np.eye(m)[(k // 2000) % m]
+            log.record(k * 0.01, k % 20, ProtocolView(P=one, I=one, b=one, s=one, anomaly=0.0))
+        gc.collect()  # np.savetxt leaves a class per call for the collector
+        return tracemalloc.get_traced_memory()[0]
+    finally:
+        tracemalloc.stop()
+        log.close()
 
-    def held(rows: int, out: Path) -> int:
-        log = BeliefLog(20, m, stream=out, classes=classes)
-        tracemalloc.start(32)
-        try:
-            for k in range(rows):  # a belief that changes every 2000 rows: few change points
-                one = np.eye(m)[(k // 2000) % m]
-                log.record(k * 0.01, k % 20, ProtocolView(P=one, I=one, b=one, s=one, anomaly=0.0))
-            gc.collect()  # np.savetxt leaves a class per call for the collector
-            # only what the log's own code allocated (threads other tests left running allocate too)
-            mine = tracemalloc.take_snapshot().filter_traces(
-                [tracemalloc.Filter(True, beliefs_module.__file__, all_frames=True)])
-            return sum(t.size for t in mine.traces)
-        finally:
-            tracemalloc.stop()
-            log.close()
+stream = sys.argv[2] == "stream"
+print(held(2_000, out / "short.csv"), held(20_000, out / "long.csv"))
+"""
 
-    short, long = held(2_000, tmp_path / "short.csv"), held(20_000, tmp_path / "long.csv")
-    assert long - short < 18_000 * (3 + 4 * m) * 8 / 20  # the rows held would take 20 times more
-    assert len((tmp_path / "long.csv").read_text().splitlines()) == 1 + 20_000
+
+@pytest.mark.parametrize("mode", ["stream", "memory"])
+def test_a_streamed_belief_log_holds_no_more_rows_for_a_longer_run(tmp_path, mode):
+    """Measured in a fresh interpreter: in the suite's workers, state other tests leave behind (threads,
+    caches) allocates inside a traced window. A log held in memory is the control: it must fail the bound."""
+    import subprocess
+
+    done = subprocess.run([sys.executable, "-c", _HELD_BY_THE_LOG, str(tmp_path), mode], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    short, long = map(int, done.stdout.split())
+    bound = 18_000 * (3 + 4 * 3) * 8 / 20  # the rows held would take 20 times more
+    if mode == "stream":
+        assert long - short < bound
+        assert len((tmp_path / "long.csv").read_text().splitlines()) == 1 + 20_000
+    else:
+        assert long - short > 10 * bound
