@@ -154,10 +154,17 @@ def test_no_process_outlives_its_run(run):
     assert not [p for p in pids if alive(p)]
 
 
+def _terminal_sigint() -> None:
+    """In the child before exec: Ctrl-C's default disposition, as a terminal's foreground job has it. A
+    process that starts with SIGINT ignored (inherited: something in this test worker may have ignored
+    it) keeps it ignored, Python installs no KeyboardInterrupt handler, and the signal would be lost."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start_and_wait(run, out):
     proc = subprocess.Popen([sys.executable, "-m", "syncsbc", "live", "calm.yaml", "--recording", "out/recorded",
                              "--no-check", "--out", out], cwd=run, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, preexec_fn=_terminal_sigint)
     deadline = time.monotonic() + 300
     logs = [run / out / "live" / f"robot-{r}.jsonl" for r in range(8)]
     while not all(p.is_file() and '"boot"' in p.read_text() for p in logs):
