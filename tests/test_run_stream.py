@@ -21,7 +21,7 @@ from typer.testing import CliRunner
 
 from syncsbc.cli import app
 from syncsbc.net import journal as journal_module
-from syncsbc.measure.messages import MessageTally, summarize
+from syncsbc.measure.messages import MessageTally
 from syncsbc.net.journal import MessageJournal
 from syncsbc.pipeline import beliefs as beliefs_module
 from syncsbc.pipeline import stream as stream_module

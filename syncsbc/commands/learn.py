@@ -354,7 +354,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Train every architecture on DATA; write comparison.md, comparison.json and comparison.png.
         Runs already stored in OUT/runs with the same settings and data are reused (a comparison resumes)."""
-        from ..learn.compare import compare_models, markdown_table
+        from ..learn.compare import compare_models
         from ..learn.dataset import load_dataset
         from ..learn.models import ARCHITECTURES
         from ..learn.train import TrainConfig

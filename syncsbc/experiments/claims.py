@@ -148,6 +148,13 @@ def _pm(comparison: dict[str, Any], arch: str) -> str:
     return f"{arch} {float(r['accuracy']):.3f}" + (f" ± {float(sd):.3f}" if sd else "")
 
 
+def _apart(results: dict[str, Any], a: str, b: str) -> bool:
+    """Whether the mean accuracies of architectures ``a`` and ``b`` differ by more than their standard
+    deviations over training seeds together (error bars that do not overlap)."""
+    bars = float(results[a].get("accuracy_sd") or 0.0) + float(results[b].get("accuracy_sd") or 0.0)
+    return abs(float(results[a]["accuracy"]) - float(results[b]["accuracy"])) > bars
+
+
 def judge_sbc(_results: dict[str, Result]) -> Finding:
     """Reproduced when the card's test accuracy is above 95% and the TCN's mean accuracy leads the comparison
     by more than the two leaders' standard deviations over training seeds together (their error bars do not
@@ -164,16 +171,13 @@ def judge_sbc(_results: dict[str, Result]) -> Finding:
     res = comparison["results"]
     seeds = int(comparison.get("seeds_per_arch") or 1)
     if acc > 0.95 and best == "tcn":
-        second = ranking[1][0]
-        bars = float(res["tcn"].get("accuracy_sd") or 0.0) + float(res[second].get("accuracy_sd") or 0.0)
-        if seeds > 1 and best_acc - ranking[1][1] > bars:
+        if seeds > 1 and _apart(res, "tcn", ranking[1][0]):
             return _finding(REPRODUCED, ours, ("sbc.reproduced", {}))
         return _finding(held, ours, ("sbc.within", {"top": _list(ranking[:2], lambda kv: _pm(comparison, kv[0])),
                                                     "seeds": seeds}))
     top = _list(ranking[:3], lambda kv: _pm(comparison, kv[0]))
     tcn_rank = [a for a, _ in ranking].index("tcn") + 1
-    bars = float(res["tcn"].get("accuracy_sd") or 0.0) + float(res[best].get("accuracy_sd") or 0.0)
-    if seeds > 1 and best_acc - float(res["tcn"]["accuracy"]) <= bars:
+    if seeds > 1 and not _apart(res, "tcn", best):
         return _finding(held, ours, ("sbc.tied", {"top": top, "tcn": _pm(comparison, "tcn"), "best": _pm(comparison, best),
                                                   "seeds": seeds}))
     return _finding(held, ours, ("sbc.close", {"top": top, "gap_points": 100 * (best_acc - ranking[2][1]),

@@ -17,7 +17,7 @@ from .dataset import Dataset
 from .evaluate import ECE_BINS, evaluate
 from .inference import Classifier
 from .models import ARCHITECTURES, parameter_count
-from .train import TrainCallbacks, TrainConfig, train
+from .train import TrainCallbacks, TrainConfig, dataset_digest, train
 
 METRIC_COLUMNS = ("accuracy", "macro_f1", "brier", "ece")
 #: metrics where lower is better (the others: higher)
@@ -61,11 +61,9 @@ def compare_models(
     settings and dataset is reused instead of retrained, so an interrupted comparison resumes, and two
     processes given disjoint ``archs`` may share one ``out_dir`` (the last one's report holds what both stored).
     """
-    from .train import _dataset_digest
-
     seeds = [base.seed] if seeds is None else list(seeds)
     out = None if out_dir is None else Path(out_dir)
-    digest = _dataset_digest(ds)
+    digest = dataset_digest(ds)
     rows = []
     keep = None if streams is None else list(streams)
     test_keep = keep if test_streams is None else list(test_streams)

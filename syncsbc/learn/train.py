@@ -97,7 +97,8 @@ def _conditions(ds: Dataset, keep: list[int] | None) -> dict[str, Any]:
     return {} if cond is None else {"conditions": cond}
 
 
-def _dataset_digest(ds: Dataset) -> str:
+def dataset_digest(ds: Dataset) -> str:
+    """16 hex digits naming a dataset by its manifest (what a checkpoint records as its training data)."""
     return hashlib.sha256(json.dumps(ds.manifest, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -151,7 +152,7 @@ def train(
         "class_weights": weights.tolist(),
         "windows": {"train": int(len(xtr)), "val": int(len(xva))},
         "streams": keep,
-        "dataset_sha256_16": _dataset_digest(ds),
+        "dataset_sha256_16": dataset_digest(ds),
         "dataset_info": {**{k: ds.manifest.get(k) for k in ("name", "seeds", "robots", "controllers")},
                          **_conditions(ds, keep)},
         "code_version": code_version(),
