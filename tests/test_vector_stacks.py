@@ -288,16 +288,15 @@ def test_bank_entropy_rule_equals_theirs(steps, on):
 
 
 def test_the_simulator_uses_the_bank_for_builtin_stacks_only(monkeypatch):
+    """Our built-in stacks run on the bank; a user ``module:Class`` per robot."""
     monkeypatch.delenv("SYNCSBC_STACKS", raising=False)
     for name in STACKS:
         factory = stack_factory({"stack": name}, 4, M)
         assert factory.bank is not None and isinstance(factory(0), type(make_stack({"stack": name}, 0, M)))
     assert isinstance(stack_factory({"stack": "esb"}, 4, M)(1), VectorESB)
     assert stack_factory({"stack": "entropy"}, 4, M).bank.state.shape == (4, 4, 2)
-    for config in ({"stack": "esb", "rules": "authors"}, {"stack": "averaging", "rules": "authors"},
-                   {"stack": "syncsbc.protocols.examples.esb_entropy:EntropyESB"}):
-        factory = stack_factory(config, 4, M)
-        assert factory.bank is None and vector_factory(config, 4, M) is None
+    config = {"stack": "syncsbc.protocols.examples.esb_entropy:EntropyESB"}  # the authors' rules: test_vector_authors.py
+    assert stack_factory(config, 4, M).bank is None and vector_factory(config, 4, M) is None
     assert type(stack_factory({"stack": "esb"}, 4, M, "per-robot")(0)) is ESB
     assert bank_bytes(4000, M) > MAX_BANK_BYTES and stack_factory({"stack": "esb"}, 4000, M).bank is None
     monkeypatch.setenv("SYNCSBC_STACKS", "per-robot")

@@ -41,6 +41,14 @@ def bank_bytes(n_robots: int, n_classes: int, width: int | None = None) -> int:
     return n * n * 8 * w + n * m * (8 + 8)
 
 
+def check_fits(bank: "StackBank", robot_id: int, n_classes: int, width: int) -> None:
+    """ValueError unless robot ``robot_id`` with ``n_classes`` classes and ``width`` values per neighbour
+    has rows in ``bank``."""
+    if int(n_classes) != bank.n_classes or not 0 <= int(robot_id) < bank.n_robots or bank.width != width:
+        raise ValueError(f"robot {robot_id} with {n_classes} classes and {width} values per neighbour does not "
+                         f"fit a bank of {bank.n_robots} robots x {bank.n_classes} classes x {bank.width} values")
+
+
 class StackBank:
     """Stage-1 state of ``n_robots`` robots with ``n_classes`` classes, one row per robot; each
     neighbour's stored value has ``width`` entries (default ``n_classes``: a held state I_j, an x_j, a

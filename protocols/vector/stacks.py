@@ -8,24 +8,23 @@ periodic rules in ``periodic``), one pass over those rows per step. Equal to the
 event for event (tests/test_vector_stacks.py); the simulator uses them for these built-in stacks
 (``syncsbc.pipeline.build``).
 
-Build them with ``vector_factory(config, n_robots, n_classes)`` (None for any other stack), or as
-``VectorESB(robot_id, n_classes, bank=bank, **components)`` (a bank of ``state_width`` values per
-neighbour: ``VectorEntropyFusion.BANK_STAGE1.state_width(M)`` is 2).
+Build them with ``factory.vector_factory(config, n_robots, n_classes)``, or as
+``VectorESB(robot_id, n_classes, bank=bank, **components)`` (a bank of ``bank_width(M)`` values per
+neighbour: ``VectorEntropyFusion.bank_width(M)`` is 2).
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, ClassVar, Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 
 from ..base import Protocol
 from ..belief.sample_hold import SampleHoldBelief, SampleHoldStage1
 from ..belief.stage import Stage1Step
-from ..registry import DEFAULT_RULES, DEFAULT_STACK, _as_dict, resolve
 from ..stacks import ESB, ESI, PureSH
 from ..stage1 import Averaging, BeliefStack, EntropyFusion, NeighbourVariance, SampleHold
-from .bank import BankEwma, BankTable, BankTrigger, StackBank, total_disagreement
+from .bank import BankEwma, BankTable, BankTrigger, StackBank, check_fits, total_disagreement
 from .periodic import BankAveragingStage1, BankEntropyStage1, BankVarianceStage1
 
 
@@ -80,12 +79,14 @@ class Banked(BeliefStack):
     BANK_STAGE1: ClassVar[type] = BankSampleHoldStage1
 
     def __init__(self, robot_id: int, n_classes: int, *, bank: StackBank, **components: Any):
-        width = self.BANK_STAGE1.state_width(int(n_classes))
-        if int(n_classes) != bank.n_classes or not 0 <= int(robot_id) < bank.n_robots or bank.width != width:
-            raise ValueError(f"robot {robot_id} with {n_classes} classes and {width} values per neighbour does not "
-                             f"fit a bank of {bank.n_robots} robots x {bank.n_classes} classes x {bank.width} values")
+        check_fits(bank, robot_id, n_classes, self.bank_width(int(n_classes)))
         self.bank = bank
         super().__init__(robot_id, n_classes, **components)
+
+    @classmethod
+    def bank_width(cls, n_classes: int) -> int:
+        """Values per neighbour the bank of this stack holds (``StackBank``'s ``width``)."""
+        return cls.BANK_STAGE1.state_width(int(n_classes))
 
     def _init_components(self, now: float) -> None:
         p, r = self.params, self.robot_id
@@ -143,25 +144,3 @@ VECTOR_STACKS: dict[type[Protocol], type[Banked]] = {
     NeighbourVariance: VectorNeighbourVariance,
 }
 
-
-def vector_factory(config: Mapping[str, Any] | Any, n_robots: int, n_classes: int) -> Callable[[int], Protocol] | None:
-    """``factory(robot)`` building robot ``robot``'s bank-backed stack (all on one new bank), as
-    ``make_stack(config, robot, n_classes)`` would build the per-robot one; None when ``config`` names
-    a stack with no bank-backed twin (a user ``module:Class``, the authors' rules)."""
-    data = _as_dict(config)
-    name = str(data.pop("stack", DEFAULT_STACK))
-    rules = str(data.pop("rules", DEFAULT_RULES))
-    extra = dict(data.pop("params", None) or {})
-    if ":" in name or rules != DEFAULT_RULES:
-        return None
-    cls = VECTOR_STACKS.get(resolve(name, rules))
-    if cls is None:
-        return None
-    bank = StackBank(n_robots, n_classes, cls.BANK_STAGE1.state_width(int(n_classes)))
-    kwargs = {**data, **extra}
-
-    def factory(robot: int) -> Protocol:
-        return cls(int(robot), int(n_classes), bank=bank, **kwargs)
-
-    factory.bank = bank  # type: ignore[attr-defined]
-    return factory

@@ -8,10 +8,10 @@ kernel's views it needs: the SimPy environment, robot positions (for the medium)
 (for the oracle classifier), the behavior schedule's switch callback and the kernel's ``halted``
 mask; and it registers the Onboard as a listener of the kernel's sensor reads.
 
-Stacks: one of our built-in stacks (sample_hold, pure_sh, esb, esi, averaging, entropy, variance; our
-rules) runs on one array-backed ``StackBank`` for all robots (``syncsbc.protocols.vector``: the same
-rules, bit-equal, fewer Python calls per step); any other stack (a ``module:Class``, the authors'
-rules), or a bank over ``MAX_BANK_BYTES``, runs the per-robot classes. ``stacks="per-robot"`` (or the
+Stacks: a built-in stack (sample_hold, pure_sh, esb, esi, averaging, entropy, variance; our rules or
+the authors') runs on one array-backed ``StackBank`` for all robots (``syncsbc.protocols.vector``: the
+same rules, bit-equal, fewer Python calls per step); any other stack (a ``module:Class``), or a bank
+over ``MAX_BANK_BYTES``, runs the per-robot classes. ``stacks="per-robot"`` (or the
 environment variable ``SYNCSBC_STACKS=per-robot``) forces the per-robot classes, for debugging.
 """
 
