@@ -6,16 +6,18 @@
    fresh stacks, per-robot (``make_stack``) and bank-backed (``vector_factory``), timed in CPU seconds
    (``protocol.handle`` only), interleaved, medians of the repeats. Reported: stack CPU seconds per
    simulated second, and bank / per-robot.
-2. The loop: ``scenarios/examples/robots-1000.yaml`` (ESB + oracle, 60 s unless shortened), run with
-   ``SYNCSBC_STACKS=per-robot`` and with the default, interleaved; CPU seconds of ``Simulation.run``.
+2. The loop: ``scenarios/examples/robots-1000.yaml`` (ESB + oracle, 60 s unless shortened, under
+   ``--rules``), run with ``SYNCSBC_STACKS=per-robot`` and with the default, interleaved; CPU seconds of
+   ``Simulation.run``.
 
 Both parts print the load average; ratios are taken within this run.
 
-    python benchmarks/bench_stacks.py [--repeats N] [--sizes 8,100,1000] [--stacks esb,esi|all] [--loop-s S]
-                                      [--loop-repeats K] [--json PATH]
+    python benchmarks/bench_stacks.py [--repeats N] [--sizes 8,100,1000] [--stacks esb,esi|all]
+                                      [--rules ours|authors] [--loop-s S] [--loop-repeats K] [--json PATH]
     python benchmarks/bench_stacks.py --quick   # every stack with a twin, 100 and 1000 robots, no loop
 
-``--stacks all`` is every stack ``vector_factory`` has a twin for (our seven built-in stacks).
+``--stacks all`` is every stack ``vector_factory`` has a twin for under ``--rules`` (seven under each
+rule set); ``--rules authors`` times the authors' variants (``protocol.rules: authors``).
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from syncsbc.protocols.registry import STACKS, make_stack
+from syncsbc.protocols.registry import DEFAULT_RULES, RULES, make_stack, stacks_for
 from syncsbc.protocols.vector import vector_factory
 from syncsbc.testing import Harness, noisy_predictions
 from syncsbc.testing.graphs import StaticGraph
@@ -47,8 +49,8 @@ def geometric_graph(n: int, seed: int = 0, radius_m: float = 0.8) -> StaticGraph
     return StaticGraph(n, tuple(zip(a.tolist(), b.tolist())))
 
 
-def record(stack: str, n: int, horizon_s: float) -> list[list]:
-    robots = [make_stack({"stack": stack}, i, M) for i in range(n)]
+def record(config: dict, n: int, horizon_s: float) -> list[list]:
+    robots = [make_stack(config, i, M) for i in range(n)]
     starts = np.random.default_rng(1).uniform(0.0, 0.5, n).tolist()
     h = Harness(robots, geometric_graph(n), predictions=noisy_predictions(1, M), prediction_period_s=1.4,
                 loss=0.1, delay_s=0.002, jitter_s=0.05, start_s=starts, record_events=True)
@@ -65,29 +67,30 @@ def replay(factory, logs) -> float:
     return time.process_time() - c0
 
 
-def twinned() -> list[str]:
-    """The built-in stacks (our rules) that have a bank-backed twin."""
-    return [name for name in STACKS if vector_factory({"stack": name}, 2, M) is not None]
+def twinned(rules: str = DEFAULT_RULES) -> list[str]:
+    """The built-in stacks of ``rules`` that have a bank-backed twin."""
+    return [name for name in stacks_for(rules) if vector_factory({"stack": name, "rules": rules}, 2, M) is not None]
 
 
-def stacks_alone(stack: str, n: int, horizon_s: float, repeats: int) -> dict:
-    logs = record(stack, n, horizon_s)
+def stacks_alone(stack: str, n: int, horizon_s: float, repeats: int, rules: str = DEFAULT_RULES) -> dict:
+    config = {"stack": stack, "rules": rules}
+    logs = record(config, n, horizon_s)
     per_robot, bank = [], []
     for _ in range(repeats):
-        per_robot.append(replay(lambda r: make_stack({"stack": stack}, r, M), logs))
-        bank.append(replay(vector_factory({"stack": stack}, n, M), logs))
+        per_robot.append(replay(lambda r: make_stack(config, r, M), logs))
+        bank.append(replay(vector_factory(config, n, M), logs))
     p, b = statistics.median(per_robot), statistics.median(bank)
-    return {"stack": stack, "robots": n, "sim_s": horizon_s, "events": sum(map(len, logs)),
+    return {"stack": stack, "rules": rules, "robots": n, "sim_s": horizon_s, "events": sum(map(len, logs)),
             "per_robot_cpu_per_sim_s": p / horizon_s, "bank_cpu_per_sim_s": b / horizon_s, "bank_over_per_robot": b / p}
 
 
-def loop_cpu(mode: str, duration_s: float) -> float:
+def loop_cpu(mode: str, duration_s: float, rules: str = DEFAULT_RULES) -> float:
     import syncsbc
     from syncsbc.pipeline.simulation import Simulation
 
     os.environ["SYNCSBC_STACKS"] = mode
     path = ROOT / "scenarios/examples/robots-1000.yaml"
-    scenario = syncsbc.load_scenario(path, overrides=[f"duration_s={duration_s}"])
+    scenario = syncsbc.load_scenario(path, overrides=[f"duration_s={duration_s}", f"protocol.rules={rules}"])
     sim = Simulation(scenario)
     c0 = time.process_time()
     sim.run()
@@ -99,6 +102,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--sizes", default="8,100,1000")
     ap.add_argument("--stacks", default="esb,esi")
+    ap.add_argument("--rules", default=DEFAULT_RULES, choices=RULES, help="the rule set of the stacks timed")
     ap.add_argument("--loop-s", type=float, default=60.0, help="simulated seconds of the 1000-robot run (0: skip)")
     ap.add_argument("--loop-repeats", type=int, default=2, help="1000-robot runs per implementation")
     ap.add_argument("--json", help="write results here")
@@ -107,28 +111,29 @@ def main() -> None:
     args = ap.parse_args()
     if args.quick:
         args.stacks, args.sizes, args.repeats, args.loop_s = "all", "100,1000", 3, 0.0
-    stacks = twinned() if args.stacks == "all" else args.stacks.split(",")
+    stacks = twinned(args.rules) if args.stacks == "all" else args.stacks.split(",")
     out: dict = {"load_before": os.getloadavg(), "stacks": [], "loop": None}
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
-    print(f"{'stack':11} {'robots':>6} {'events':>8} {'per-robot cpu/sim s':>20} {'bank cpu/sim s':>15} "
+    print(f"{'stack':19} {'robots':>6} {'events':>8} {'per-robot cpu/sim s':>20} {'bank cpu/sim s':>15} "
           f"{'bank/per-robot':>15}")
     for stack in stacks:
         for n in (int(s) for s in args.sizes.split(",")):
             horizon = (30.0 if n <= 100 else 10.0) / (2 if args.quick else 1)
-            row = stacks_alone(stack, n, horizon, args.repeats)
+            row = stacks_alone(stack, n, horizon, args.repeats, args.rules)
             out["stacks"].append(row)
-            print(f"{stack:11} {n:6d} {row['events']:8d} {row['per_robot_cpu_per_sim_s']:20.4f} "
+            label = stack if args.rules == DEFAULT_RULES else f"{args.rules}:{stack}"
+            print(f"{label:19} {n:6d} {row['events']:8d} {row['per_robot_cpu_per_sim_s']:20.4f} "
                   f"{row['bank_cpu_per_sim_s']:15.4f} {row['bank_over_per_robot']:15.2f}", flush=True)
     if args.loop_s > 0:
         runs: dict[str, list[float]] = {"per-robot": [], "auto": []}
         for _ in range(args.loop_repeats):
             for mode in runs:
-                runs[mode].append(loop_cpu(mode, args.loop_s))
+                runs[mode].append(loop_cpu(mode, args.loop_s, args.rules))
         p, b = statistics.median(runs["per-robot"]), statistics.median(runs["auto"])
-        out["loop"] = {"scenario": "robots-1000", "sim_s": args.loop_s, "per_robot_cpu_s": p, "bank_cpu_s": b,
-                       "bank_over_per_robot": b / p}
-        print(f"robots-1000 ({args.loop_s:g} s): Simulation.run CPU per-robot {p:.2f} s, bank {b:.2f} s, "
-              f"bank/per-robot {b / p:.3f}")
+        out["loop"] = {"scenario": "robots-1000", "rules": args.rules, "sim_s": args.loop_s, "per_robot_cpu_s": p,
+                       "bank_cpu_s": b, "bank_over_per_robot": b / p}
+        print(f"robots-1000 ({args.loop_s:g} s, rules {args.rules}): Simulation.run CPU per-robot {p:.2f} s, "
+              f"bank {b:.2f} s, bank/per-robot {b / p:.3f}")
     out["load_after"] = os.getloadavg()
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
     if args.json:
