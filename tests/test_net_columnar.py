@@ -29,6 +29,13 @@ LATENCIES = {
     "const-copy": {"model": "constant", "delay_s": 0.01, "per": "copy"},
     "uniform-tx": {"model": "uniform", "low_s": 0.0, "high_s": 0.03, "per": "transmission"},
 }
+#: Channel capacities: slow radios (beacons on air for about 1 to 100 ms) make queues fill and copies collide.
+CAPACITIES = {
+    "none": {},
+    "queue": {"bitrate_bps": 2_000, "queue_limit": 1},
+    "collisions": {"bitrate_bps": 250_000, "collisions": True},
+    "both": {"bitrate_bps": 2_000, "queue_limit": 1, "collisions": True},
+}
 
 
 def drive(network: dict, seed: int, n: int, lean: bool, moving: bool, sends: int = 60):
@@ -44,6 +51,7 @@ def drive(network: dict, seed: int, n: int, lean: bool, moving: bool, sends: int
                     lambda j, m: got.append((env.now, j, m.seq)), journal)
     if not lean:
         medium._lean = medium._lean_tx = medium._simple_arrival = False
+        medium._lean_capacity = medium._collision_arrival = False
     times = np.sort(rng.uniform(0.0, 3.0, sends))
     senders = rng.integers(0, n, sends)
 
@@ -64,16 +72,19 @@ def drive(network: dict, seed: int, n: int, lean: bool, moving: bool, sends: int
     return list(journal.rows()), got
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=24, deadline=None)
 @given(
     latency=st.sampled_from(sorted(LATENCIES)),
     loss_p=st.sampled_from([0.0, 0.1, 0.5]),
     seed=st.integers(0, 2**16),
     n=st.integers(2, 30),
     moving=st.booleans(),
+    capacity=st.sampled_from(sorted(CAPACITIES)),
 )
-def test_lean_paths_give_the_general_paths_verdicts_draws_and_times(latency, loss_p, seed, n, moving):
+def test_lean_paths_give_the_general_paths_verdicts_draws_and_times(latency, loss_p, seed, n, moving, capacity):
     network = {"latency": LATENCIES[latency], "loss": {"model": "bernoulli", "p": loss_p}}
+    if CAPACITIES[capacity]:
+        network["capacity"] = CAPACITIES[capacity]
     lean = drive(network, seed, n, lean=True, moving=moving)
     general = drive(network, seed, n, lean=False, moving=moving)
     assert lean == general
@@ -187,8 +198,8 @@ def test_lean_per_copy_fifo_forgets_link_times_only_once_they_have_passed():
     """Latency per copy with FIFO: a sender's per-link times are dropped when all its copies have arrived;
     a copy sent while an earlier one is in flight is still held behind it on the same link."""
     network = {"latency": {"model": "uniform", "low_s": 0.0, "high_s": 0.5, "per": "copy"}, "ordering": "fifo"}
-    lean = drive(network, 11, 6, lean=True, moving=False, sends=200)
-    assert lean == drive(network, 11, 6, lean=False, moving=False, sends=200)
+    lean = drive(network, 11, 6, lean=True, moving=False, sends=400)
+    assert lean == drive(network, 11, 6, lean=False, moving=False, sends=400)
     rows = [r for r in lean[0] if r[1] == "deliver"]
     sent = {r[2]: r[0] for r in lean[0] if r[1] == "send"}
     last: dict[tuple[int, int], tuple[int, float]] = {}
@@ -199,3 +210,17 @@ def test_lean_per_copy_fifo_forgets_link_times_only_once_they_have_passed():
         held += prev is not None and t == prev[1]
         last[sender, receiver] = (mid, t)
     assert held > 0  # some copies really were held (the uniform spread exceeds the send spacing)
+
+
+@pytest.mark.parametrize("capacity", ["queue", "collisions", "both"])
+@pytest.mark.parametrize("latency", ["exp-tx", "uniform-tx"])
+def test_lean_capacity_path_queues_and_collides_as_the_general_one(capacity, latency):
+    """A busy channel (30 robots, 400 sends in 3 s over slow radios) fills queues and collides copies, and
+    the lean path journals exactly what the general one does."""
+    network = {"latency": LATENCIES[latency], "loss": {"model": "bernoulli", "p": 0.1},
+               "capacity": CAPACITIES[capacity]}
+    lean = drive(network, 11, 30, lean=True, moving=True, sends=400)
+    assert lean == drive(network, 11, 30, lean=False, moving=True, sends=400)
+    reasons = {row[8] for row in lean[0]}
+    assert ("queue_full" in reasons) == (capacity != "collisions")
+    assert ("collision" in reasons) == (capacity != "queue")

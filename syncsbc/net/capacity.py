@@ -36,11 +36,16 @@ class TxQueues:
 
     def enqueue(self, robot: int, now: float, nbytes: int) -> tuple[float, float] | None:
         """Queue a message sent at ``now``: its on-air interval (start_s, end_s), or None when the queue is full."""
-        if self.queue_limit is not None and self.waiting(robot, now) >= self.queue_limit:
-            return None
         q = self._q[robot]
+        if q:  # waiting() inlined: drop what has left the radio, count what waits behind the one on air
+            while q and q[0][1] <= now:
+                q.popleft()
+            if self.queue_limit is not None and len(q) - (1 if q and q[0][0] <= now else 0) >= self.queue_limit:
+                return None
+        elif self.queue_limit is not None and self.queue_limit <= 0:
+            return None
         start = max(now, q[-1][1]) if q else now
-        window = (start, start + self.airtime_s(nbytes))
+        window = (start, start + nbytes * 8.0 / self.bitrate_bps)  # airtime_s inlined
         q.append(window)
         return window
 
@@ -54,20 +59,29 @@ class Collisions:
 
     def __init__(self, n_robots: int):
         self._air: list[list[tuple[float, float, int]]] = [[] for _ in range(n_robots)]
+        self._busy_until = [float("-inf")] * n_robots  # the latest end of an interval at each receiver, s
         self._hit: set[tuple[int, int]] = set()
 
     def add(self, key: int, receivers: list[int], start_s: float, end_s: float, now: float) -> None:
         """Register transmission ``key`` (a message id) on air over [start_s, end_s) at each receiver."""
-        hit = self._hit
+        hit, airs, busy = self._hit, self._air, self._busy_until
+        mine = (start_s, end_s, key)
         for j in receivers:
+            if busy[j] <= now:  # every interval at j has ended: nothing to overlap
+                airs[j] = [mine]
+                busy[j] = end_s
+                continue
+            air = airs[j]
+            if end_s > busy[j]:
+                busy[j] = end_s
             # An interval that ended by now cannot overlap anything registered from now on.
-            air = [iv for iv in self._air[j] if iv[1] > now]
+            air = [iv for iv in air if iv[1] > now]
             for s, e, other in air:
                 if s < end_s and start_s < e:
                     hit.add((other, j))
                     hit.add((key, j))
-            air.append((start_s, end_s, key))
-            self._air[j] = air
+            air.append(mine)
+            airs[j] = air
 
     def collided(self, key: int, receiver: int) -> bool:
         """Whether the copy of ``key`` at ``receiver`` collided (asked once, at its delivery)."""

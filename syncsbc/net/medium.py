@@ -166,6 +166,15 @@ class Medium:
         self._lean = plain and not self._occlude_robots and self._walls is None
         #: arrivals need no check while no robot is down and no radio is off
         self._simple_arrival = plain
+        capacity = self.collisions is not None or self.queues is not None
+        #: broadcasts that only the transmit queue, loss and (at arrival) collisions can stop, with one
+        #: arrival per transmission: ``_broadcast_capacity``
+        self._lean_capacity = (
+            capacity and self._mode == "send" and not self._occlude_robots and self._walls is None
+            and not self.latency.per_copy and self._dup is None
+        )
+        #: arrivals whose only check is collisions while no robot is down and no radio is off
+        self._collision_arrival = capacity and self._mode == "send"
 
     # ----------------------------------------------------------------- state
 
@@ -261,7 +270,64 @@ class Medium:
                 event = _Arrival(self.env, self._callbacks, payload)
             heappush(self._queue, (now + delay, NORMAL, next(self._eid), event))
             return mid
+        if self._lean_capacity and (state is None or state.quiet) and not self._crashed[sender]:
+            return self._broadcast_capacity(now, mid, kb, message, nbytes, sender, recv, d2)
         return self._broadcast_checked(now, mid, message, nbytes, sender, recv, d2, state)
+
+    def _broadcast_capacity(
+        self, now: float, mid: int, kb: int, message: Message, nbytes: int, sender: int, recv: tuple[int, ...],
+        d2: list[float],
+    ) -> int:
+        """``broadcast`` when only the transmit queue and loss can stop a copy at send time (sender up, no
+        link fault, no occlusion, range judged at send, latency per transmission): ``_broadcast_checked``'s
+        verdicts, draws and journal entries in its order, without its general verdict lists."""
+        window = None
+        if self.queues is not None:
+            window = self.queues.enqueue(sender, now, nbytes)
+            if window is None:
+                self._jt(now)
+                self._jk(kb | QUEUE_FULL << 1)
+                self._jr(recv)
+                return mid
+        p = self._bernoulli_p
+        if p is not None:
+            us = self._loss_take(len(recv))
+            lost = [j for j, u in zip(recv, us) if u < p]
+            if lost:
+                recv = tuple([j for j, u in zip(recv, us) if u >= p])
+        else:
+            recv, lost = self.loss.split(sender, list(recv), [q**0.5 for q in d2] if self.loss.needs_distance else None)
+            recv = tuple(recv)
+        if lost:
+            self._jt(now)
+            self._jk(kb | _LOSS_BITS)
+            self._jr(tuple(lost))
+            if not recv:
+                return mid
+        tx_start, tx_end = window if window is not None else (now, now)
+        if self.collisions is not None:
+            self.collisions.add(mid, recv, tx_start, tx_end, now)
+        # _schedule_transmission inlined, as in broadcast's lean path.
+        t = tx_end + self._draw()
+        if self._fifo:
+            last = self._last_tx[sender]
+            if t < last:
+                t = last
+        delay = t - now
+        if now + delay < t or delay < 0.0:
+            delay, t = self._at(now, t)
+        if self._fifo:
+            self._last_tx[sender] = now + delay
+        payload = (mid, message, sender, recv, None, False, now, tx_end)
+        pool = self._pool
+        if pool:
+            event = pool.pop()
+            event.callbacks = self._callbacks
+            event.payload = payload
+        else:
+            event = _Arrival(self.env, self._callbacks, payload)
+        heappush(self._queue, (now + delay, NORMAL, next(self._eid), event))
+        return mid
 
     def _broadcast_checked(
         self, now: float, mid: int, message: Message, nbytes: int, sender: int, recv: Sequence[int], d2: list[float],
@@ -487,7 +553,39 @@ class Medium:
                 for j in recv:
                     deliver(j, message)
                 return
+        if payload[4] is None and self._collision_arrival and self._n_crashed == 0:
+            mid, message, sender, recv, _, dup, t_send, tx_end = payload
+            now = self.env._now
+            if (not self._link_faults or not self._link_state(now).radio_off) and (
+                tx_end <= t_send or not self._crash_times[sender]
+            ):
+                self._arrive_unless_collided(now, mid, message, recv, dup)
+                return
         self._land(*payload)
+
+    def _arrive_unless_collided(self, now: float, mid: int, message: Message, recv: tuple[int, ...], dup: bool) -> None:
+        """``_land`` for copies whose only possible drop is a collision (nobody down, no radio off, range
+        judged at send): the delivered copies journaled, then the collided ones, then the deliveries."""
+        hit = self.collisions._hit if self.collisions is not None and not dup else None
+        kb = mid << KEY_SHIFT
+        if hit and any((mid, j) in hit for j in recv):
+            collided = self.collisions.collided
+            lost = [j for j in recv if collided(mid, j)]
+            recv = tuple([j for j in recv if j not in lost])
+            if recv:
+                self._jt(now)
+                self._jk(kb | _DELIVER_BITS | dup)
+                self._jr(recv)
+            self._jt(now)
+            self._jk(kb | COLLISION << 1 | dup)
+            self._jr(tuple(lost))
+        else:
+            self._jt(now)
+            self._jk(kb | _DELIVER_BITS | dup)
+            self._jr(recv)
+        deliver = self._deliver
+        for j in recv:
+            deliver(j, message)
 
     def _land(
         self, mid: int, message: Message, sender: int, recv: Sequence[int], verdict: tuple | None, dup: bool,
