@@ -7,7 +7,8 @@ robot of a precomputed neighbour list, skip it with probability 0.1 and otherwis
 ``env.timeout(delay)`` with a callback that counts; no geometry, no journal, the same block-buffered
 draws. The receiver callback only counts. Repeats are interleaved and medians reported.
 
-The bare pattern schedules one event per copy in every case, so for the per-copy latency case it is
+Positions come as the simulator's world hands them out: a new array each physics tick (the medium is
+told so, ``snapshots=True``), in the moving cases. The bare pattern schedules one event per copy in every case, so for the per-copy latency case it is
 the bare one-event-per-copy pattern the issue names, and for the per-transmission cases a stricter
 baseline than one event per message.
 
@@ -85,12 +86,12 @@ def scene(n: int, degree: float, seed: int = 0) -> np.ndarray:
 def run(case: Case, use_medium: bool) -> tuple[int, float, MessageJournal | None]:
     """(delivered copies, CPU seconds, journal) of one run of ``case``."""
     env = simpy.Environment()
-    pos = scene(case.n, case.degree)
+    now_pos = [scene(case.n, case.degree)]
     count = [0]
     journal = None
     if case.moving:
         # Each robot circles its start point (radius 0.2 m, 0.05 m/s), so the density stays put.
-        base = pos.copy()
+        base = now_pos[0].copy()
         phase = np.random.default_rng(1).uniform(0, 2 * np.pi, case.n)
         omega = 0.05 / 0.2
 
@@ -98,8 +99,10 @@ def run(case: Case, use_medium: bool) -> tuple[int, float, MessageJournal | None
             while True:
                 yield env.timeout(TICK_S)
                 angle = phase + omega * env.now
-                pos[:, 0] = base[:, 0] + 0.2 * np.cos(angle)  # in place, as a kernel's pose array
+                pos = np.empty_like(base)  # a new array each tick, as World.positions hands out
+                pos[:, 0] = base[:, 0] + 0.2 * np.cos(angle)
                 pos[:, 1] = base[:, 1] + 0.2 * np.sin(angle)
+                now_pos[0] = pos
 
         env.process(physics())
     if use_medium:
@@ -109,10 +112,11 @@ def run(case: Case, use_medium: bool) -> tuple[int, float, MessageJournal | None
         def deliver(receiver, message):
             count[0] += 1
 
-        medium = Medium(env, cfg, FaultsConfig(), RandomStreams(0), case.n, lambda: pos, deliver, journal)
+        medium = Medium(env, cfg, FaultsConfig(), RandomStreams(0), case.n, lambda: now_pos[0], deliver, journal,
+                        snapshots=True)
         send = medium.broadcast
     else:
-        nbrs = [sorted(hearing_digraph(pos, RADIUS_M).successors(i)) for i in range(case.n)]
+        nbrs = [sorted(hearing_digraph(now_pos[0], RADIUS_M).successors(i)) for i in range(case.n)]
         u = Draws(np.random.default_rng(1))
         d = Draws(np.random.default_rng(2), lambda rng, k: rng.exponential(MEAN_LATENCY_S, k))
 

@@ -51,3 +51,33 @@ def test_radius_pairs_boundary_is_inclusive():
     pos = np.array([[0.0, 0.0], [0.3, 0.4], [1.0, 0.0]])  # 0-1 exactly 0.5 m apart
     pairs, d2 = radius_pairs(pos, 0.5)
     assert pairs.tolist() == [[0, 1]] and d2[0] <= 0.25
+
+
+@given(
+    st.integers(2, 40),
+    st.floats(0.1, 1.0),
+    st.lists(st.floats(0.0, 0.3), min_size=1, max_size=12),
+    st.integers(0, 10**6),
+    st.booleans(),
+)
+def test_compiled_receivers_equal_the_python_test_and_brute_force(n, r, steps, seed, strided):
+    """Without distances the skin check and the range test run compiled: same receivers, in the same
+    order, on every step, on a contiguous array or a strided view as the world hands out."""
+    rng = np.random.default_rng(seed)
+    state = np.zeros((n, 6))
+    state[:, 1:3] = rng.uniform(0, 2, (n, 2))
+    pos = state[:, 1:3] if strided else state[:, 1:3].copy()
+    radii = rng.uniform(0.3 * r, r, n)
+    python = Neighbourhoods(lambda: pos, (radii**2).tolist(), skin_m=0.2)
+    compiled = Neighbourhoods(lambda: pos, (radii**2).tolist(), skin_m=0.2, distances=False)
+    for step in steps:
+        pos += rng.normal(0, step, (n, 2))
+        python.refresh()
+        compiled.refresh()
+        for s in range(n):
+            recv, d2 = compiled.of(s)
+            assert d2 is None
+            assert recv == python.of(s)[0]
+            assert list(recv) == brute(pos, s, radii[s])
+        a, b = rng.integers(0, n, 2).tolist()
+        assert compiled.d2(a, b) == python.d2(a, b)

@@ -89,7 +89,9 @@ class Medium:
     should be cheap: the array the kernel updates each physics tick). ``deliver(receiver, message)`` is
     called at delivery time. ``faults`` is the ``faults`` section or a ready ``FaultTimeline``.
     ``obstacles`` are wall segments for ``occlusion.walls``; ``body_radius_m`` sizes robot bodies for
-    ``occlusion.robots``.
+    ``occlusion.robots``. ``snapshots``: ``positions()`` hands out a new array whenever positions change
+    and never changes one it handed out (as ``World.positions`` does), so an array already seen needs no
+    comparison; without it every broadcast compares the positions' bytes with the last ones.
     """
 
     def __init__(
@@ -104,6 +106,7 @@ class Medium:
         journal: MessageJournal,
         obstacles: Sequence[Segment] | None = None,
         body_radius_m: float = 0.058,
+        snapshots: bool = False,
     ):
         self.env = env
         self.config = config
@@ -139,7 +142,8 @@ class Medium:
         self._crash_times: list[list[float]] = [[] for _ in range(n)]
         self._link_faults = self.faults.has_link_faults
         self._link = self.faults.link_state(-math.inf)
-        self._nbrs = Neighbourhoods(positions, self._reach2)
+        self._nbrs = Neighbourhoods(positions, self._reach2, distances=self.loss.needs_distance)
+        self._snapshots = bool(snapshots)
         self._callbacks = [self._arrive]
         self._copy_callbacks = [self._arrive_copy]
         self._pool: list[_Arrival] = []  # fired arrivals, reused by _event
@@ -215,12 +219,15 @@ class Medium:
         if mid >= self._compact_at:
             self.journal.compact()
             self._compact_at = mid + journal_module.CHUNK_ENTRIES
-        # Neighbourhoods.now inlined: reread positions, redo the cached work only if they changed.
+        # Neighbourhoods.now inlined: reread positions, redo the cached work only if they changed (with
+        # snapshots, an array already seen has not: its bytes are compared once, at its first broadcast).
         nbrs = self._nbrs
         pos = self._positions()
-        pkey = pos.tobytes()
-        if pkey != nbrs._key:
-            nbrs._changed(pos, pkey)
+        if pos is not nbrs.seen or not self._snapshots:
+            nbrs.seen = pos
+            pkey = pos.tobytes()
+            if pkey != nbrs._key:
+                nbrs._changed(pos, pkey)
         found = nbrs._found.get(sender)
         recv, d2 = found if found is not None else nbrs.of(sender)
         if not recv:

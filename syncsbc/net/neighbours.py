@@ -11,7 +11,11 @@ Two caches make this cheap (a Verlet list, as in molecular dynamics):
   scene).
 
 The exact test on the short list, ``dx*dx + dy*dy <= reach**2`` on Python floats, is the same IEEE
-arithmetic as ``graph.squared_distances``, so the verdict at the boundary is the same.
+arithmetic as ``graph.squared_distances``, so the verdict at the boundary is the same. Built with
+``distances=False`` (the medium, when its loss does not depend on distance), the cache gives receivers
+alone, and the skin check and the test on the short list run compiled on the position array
+(``neighbours_compiled``, the same arithmetic), so a physics tick costs no conversion of every position
+to Python floats.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .graph import radius_pairs
+from .neighbours_compiled import moved_beyond, receivers
 
 #: Default skin, metres: with robots at 0.2 m/s (the HeRo limit), lists last at least 0.5 s.
 SKIN_M = 0.2
@@ -28,20 +33,29 @@ SKIN_M = 0.2
 
 class Neighbourhoods:
     """``of(sender)``: robots within ``sqrt(reach2_m2[sender])`` of the sender (sender excluded), ascending,
-    with their squared distances (square metres), at the positions of the last ``refresh``."""
+    with their squared distances (square metres; None when built with ``distances=False``, which is
+    quicker), at the positions of the last ``refresh``."""
 
-    def __init__(self, positions: Callable[[], np.ndarray], reach2_m2: Sequence[float], skin_m: float = SKIN_M):
+    def __init__(
+        self, positions: Callable[[], np.ndarray], reach2_m2: Sequence[float], skin_m: float = SKIN_M,
+        distances: bool = True,
+    ):
         self._positions = positions
+        self._distances = bool(distances)
         self._reach2 = list(reach2_m2)
         self._outer_m = max((r**0.5 for r in self._reach2), default=0.0) + skin_m
         self._half_skin_axis = skin_m / 2 / 2**0.5
         self._key: bytes | None = None
         self._ref: np.ndarray | None = None  # positions the candidate lists were computed from
         self._cand: list[list[int]] = []
-        self._xs: list[float] = []
+        self._indptr = np.zeros(1, dtype=np.int64)  # the candidate lists as CSR (distances=False)
+        self._indices = np.zeros(0, dtype=np.int64)
+        self._out = np.zeros(0, dtype=np.int64)
+        self._xs: list[float] | None = []  # positions as Python floats (None: not derived since the last change)
         self._ys: list[float] = []
         self._found: dict[int, tuple[tuple[int, ...], list[float]]] = {}
         self.pos: np.ndarray = np.empty((0, 2))  #: the positions of the last refresh, metres
+        self.seen: np.ndarray | None = None  #: the last array read (a caller's key; see ``Medium``'s snapshots)
 
     def refresh(self) -> np.ndarray:
         """Read the current positions (redoing cached work if they changed) and return them."""
@@ -53,11 +67,18 @@ class Neighbourhoods:
 
     def _changed(self, pos: np.ndarray, key: bytes) -> None:
         self._key = key
+        if pos.dtype != np.float64:
+            pos = pos.astype(np.float64)  # the tests run in float64, as on Python floats
         self.pos = pos
         self._found.clear()
+        ref = self._ref
+        if not self._distances:
+            self._xs = None
+            if ref is None or ref.shape != pos.shape or moved_beyond(pos, ref, self._half_skin_axis):
+                self._rebase(pos)
+            return
         flat = pos.ravel().tolist()
         self._xs, self._ys = flat[0::2], flat[1::2]
-        ref = self._ref
         if ref is None or ref.shape != pos.shape:
             self._rebase(pos)
             return
@@ -80,6 +101,12 @@ class Neighbourhoods:
         src, dst = src[order], dst[order]
         # One list of every candidate, cut per sender in Python (np.split and a tolist per robot cost
         # several times more at 1000 robots).
+        if not self._distances:
+            self._indptr = np.searchsorted(src, np.arange(n + 1)).astype(np.int64)
+            self._indices = dst.astype(np.int64)
+            if len(self._out) < n:
+                self._out = np.zeros(n, dtype=np.int64)
+            return
         bounds = [0, *np.searchsorted(src, np.arange(1, n)).tolist(), len(dst)]
         flat = dst.tolist()
         self._cand = [flat[a:b] for a, b in zip(bounds, bounds[1:])]
@@ -98,6 +125,11 @@ class Neighbourhoods:
         found = self._found.get(sender)
         if found is not None:
             return found
+        if not self._distances:
+            out = self._out
+            k = receivers(self.pos, self._indptr, self._indices, sender, self._reach2[sender], out)
+            found = self._found[sender] = (tuple(out[:k].tolist()), None)  # type: ignore[assignment]
+            return found
         cand = self._cand[sender]
         xs, ys = self._xs, self._ys
         x, y, reach2 = xs[sender], ys[sender], self._reach2[sender]
@@ -115,6 +147,9 @@ class Neighbourhoods:
 
     def d2(self, a: int, b: int) -> float:
         """Squared distance between robots ``a`` and ``b`` at the positions of the last refresh, square metres."""
+        if self._xs is None:
+            flat = self.pos.ravel().tolist()
+            self._xs, self._ys = flat[0::2], flat[1::2]
         dx = self._xs[b] - self._xs[a]
         dy = self._ys[b] - self._ys[a]
         return dx * dx + dy * dy

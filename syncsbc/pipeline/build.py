@@ -114,6 +114,7 @@ def build_onboard(scenario: Scenario, kernel: Kernel, journal: MessageJournal | 
     medium = Medium(
         kernel.env, sc.network, faults, streams, n, positions=kernel.world.positions,
         deliver=deliver, journal=journal if journal is not None else MessageJournal(), obstacles=walls, body_radius_m=sc.robots.radius_m,
+        snapshots=True,  # World.positions: a new array each physics step, never changed in place
     )
     jitter = sc.control.boot_jitter_s
     boots = streams.generator("boot").uniform(0.0, jitter, n) if jitter > 0 else np.zeros(n)
