@@ -25,7 +25,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .graph import radius_pairs
-from .neighbours_compiled import moved_beyond, receivers
+from .neighbours_compiled import candidate_lists, moved_beyond, output_offset, receivers
 
 #: Default skin, metres: with robots at 0.2 m/s (the HeRo limit), lists last at least 0.5 s.
 SKIN_M = 0.2
@@ -48,9 +48,8 @@ class Neighbourhoods:
         self._key: bytes | None = None
         self._ref: np.ndarray | None = None  # positions the candidate lists were computed from
         self._cand: list[list[int]] = []
-        self._indptr = np.zeros(1, dtype=np.int64)  # the candidate lists as CSR (distances=False)
-        self._indices = np.zeros(0, dtype=np.int64)
-        self._out = np.zeros(0, dtype=np.int64)
+        self._lists = np.zeros(1, dtype=np.int64)  # the candidate lists as compiled.receivers reads them
+        self._out_at = 0  # where it writes the receivers in them
         self._xs: list[float] | None = []  # positions as Python floats (None: not derived since the last change)
         self._ys: list[float] = []
         self._found: dict[int, tuple[tuple[int, ...], list[float]]] = {}
@@ -102,10 +101,8 @@ class Neighbourhoods:
         # One list of every candidate, cut per sender in Python (np.split and a tolist per robot cost
         # several times more at 1000 robots).
         if not self._distances:
-            self._indptr = np.searchsorted(src, np.arange(n + 1)).astype(np.int64)
-            self._indices = dst.astype(np.int64)
-            if len(self._out) < n:
-                self._out = np.zeros(n, dtype=np.int64)
+            self._lists = candidate_lists(np.searchsorted(src, np.arange(n + 1)), dst)
+            self._out_at = output_offset(self._lists, n)
             return
         bounds = [0, *np.searchsorted(src, np.arange(1, n)).tolist(), len(dst)]
         flat = dst.tolist()
@@ -126,9 +123,9 @@ class Neighbourhoods:
         if found is not None:
             return found
         if not self._distances:
-            out = self._out
-            k = receivers(self.pos, self._indptr, self._indices, sender, self._reach2[sender], out)
-            found = self._found[sender] = (tuple(out[:k].tolist()), None)  # type: ignore[assignment]
+            at = self._out_at
+            k = receivers(self.pos, self._lists, sender, self._reach2[sender])
+            found = self._found[sender] = (tuple(self._lists[at : at + k].tolist()), None)  # type: ignore[assignment]
             return found
         cand = self._cand[sender]
         xs, ys = self._xs, self._ys
