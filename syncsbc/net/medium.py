@@ -135,7 +135,7 @@ class Medium:
         self._last_tx = [-math.inf] * n
         # Latency per copy, FIFO: per sender, the last arrival time on each link (receiver -> time) and the
         # latest arrival on any of its links. Once that has passed, no earlier copy can hold a new one back.
-        self._links: list[dict[int, float]] = [{} for _ in range(n)]
+        self._links: list[dict[int, float] | tuple] = [{} for _ in range(n)]  # a (receivers, times) pair until read
         self._tx_max = [-math.inf] * n
         self._crashed = [False] * n
         self._n_crashed = 0
@@ -455,7 +455,7 @@ class Medium:
             self._schedule_copies(now, mid << KEY_SHIFT, message, sender, recv, tx_end)
             first = None
         else:
-            schedule, links = env.schedule, self._links[sender]
+            schedule, links = env.schedule, self._link_times(sender)
             delays = latency.delays(sender, recv)
             first = {} if self._dup is not None else None
             top = self._tx_max[sender]
@@ -497,7 +497,7 @@ class Medium:
         delays = self._delays(sender, recv)
         fifo = self._fifo
         fresh = fifo and now >= self._tx_max[sender]  # every earlier copy of this sender has arrived
-        links = self._links[sender]
+        links = self._link_times(sender) if fifo and not fresh else None
         times: list[float] = []
         top = self._tx_max[sender]
         for j, d in zip(recv, delays):
@@ -526,10 +526,17 @@ class Medium:
                     top = t
         if fresh:
             # The old link times have all passed: they can never hold a copy back again.
-            self._links[sender] = dict(zip(recv, times))
+            self._links[sender] = (recv, times)  # made a dict only if a later send needs it (_link_times)
             self._tx_max[sender] = max(times)
         elif fifo:
             self._tx_max[sender] = top
+
+    def _link_times(self, sender: int) -> dict[int, float]:
+        """``sender``'s last arrival time on each of its links (receiver -> seconds), for FIFO ordering."""
+        links = self._links[sender]
+        if type(links) is tuple:
+            links = self._links[sender] = dict(zip(*links))
+        return links  # type: ignore[return-value]
 
     # ----------------------------------------------------------------- delivering
 
