@@ -25,7 +25,6 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .graph import radius_pairs
-from .neighbours_compiled import candidate_lists, moved_beyond, output_offset, receivers
 
 #: Default skin, metres: with robots at 0.2 m/s (the HeRo limit), lists last at least 0.5 s.
 SKIN_M = 0.2
@@ -42,6 +41,11 @@ class Neighbourhoods:
     ):
         self._positions = positions
         self._distances = bool(distances)
+        if not self._distances:
+            from . import neighbours_compiled  # numba, imported only by the caches that use it
+
+            self._compiled = neighbours_compiled
+            self._receivers = neighbours_compiled.receivers
         self._reach2 = list(reach2_m2)
         self._outer_m = max((r**0.5 for r in self._reach2), default=0.0) + skin_m
         self._half_skin_axis = skin_m / 2 / 2**0.5
@@ -73,7 +77,7 @@ class Neighbourhoods:
         ref = self._ref
         if not self._distances:
             self._xs = None
-            if ref is None or ref.shape != pos.shape or moved_beyond(pos, ref, self._half_skin_axis):
+            if ref is None or ref.shape != pos.shape or self._compiled.moved_beyond(pos, ref, self._half_skin_axis):
                 self._rebase(pos)
             return
         flat = pos.ravel().tolist()
@@ -101,8 +105,8 @@ class Neighbourhoods:
         # One list of every candidate, cut per sender in Python (np.split and a tolist per robot cost
         # several times more at 1000 robots).
         if not self._distances:
-            self._lists = candidate_lists(np.searchsorted(src, np.arange(n + 1)), dst)
-            self._out_at = output_offset(self._lists, n)
+            self._lists = self._compiled.candidate_lists(np.searchsorted(src, np.arange(n + 1)), dst)
+            self._out_at = self._compiled.output_offset(self._lists, n)
             return
         bounds = [0, *np.searchsorted(src, np.arange(1, n)).tolist(), len(dst)]
         flat = dst.tolist()
@@ -124,7 +128,7 @@ class Neighbourhoods:
             return found
         if not self._distances:
             at = self._out_at
-            k = receivers(self.pos, self._lists, sender, self._reach2[sender])
+            k = self._receivers(self.pos, self._lists, sender, self._reach2[sender])
             found = self._found[sender] = (tuple(self._lists[at : at + k].tolist()), None)  # type: ignore[assignment]
             return found
         cand = self._cand[sender]
