@@ -172,6 +172,9 @@ def main() -> None:
     args = ap.parse_args()
     repeats = args.repeats or (3 if args.quick else 5)
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; {repeats} repeats", flush=True)
+    # Untimed: the first moving broadcast of a process loads the compiled range test (numba, about 0.5 s),
+    # which a simulator run has paid already (its world is compiled too).
+    run(Case("warm-up", 20, 2.0, 2.0, cases(True)[-1].network, moving=True), use_medium=True)
     results = []
     for case in cases(args.quick):
         bare, med, ratios, summary_times = [], [], [], []
