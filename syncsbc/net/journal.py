@@ -211,13 +211,16 @@ class MessageJournal:
         kinds = self._pending_kinds
         if kinds:
             codes, names = self._kinds, self._names
-            out = []
-            for kind in kinds:
-                c = codes.get(kind)
-                if c is None:
-                    c = codes[kind] = len(names)
-                    names.append(kind)
-                out.append(c)
+            try:
+                out = list(map(codes.__getitem__, kinds))  # every kind seen before: one C loop
+            except KeyError:
+                out = []
+                for kind in kinds:
+                    c = codes.get(kind)
+                    if c is None:
+                        c = codes[kind] = len(names)
+                        names.append(kind)
+                    out.append(c)
             self._m_kind.extend(out)
             kinds.clear()  # the same list: appenders() stay bound to it
         if not self._t:
@@ -229,7 +232,7 @@ class MessageJournal:
         self._r.clear()
         sends = chunk.code == SEND
         if sends.any():
-            self._m_t.extend(chunk.t[sends].tolist())
+            self._m_t.frombytes(chunk.t[sends].tobytes())  # float64, as array('d') holds them
         if self.keep:
             self._chunks.append(chunk)
         if self._fh is not None:
