@@ -314,26 +314,7 @@ class Medium:
         tx_start, tx_end = window if window is not None else (now, now)
         if self.collisions is not None:
             self.collisions.add(mid, recv, tx_start, tx_end, now)
-        # _schedule_transmission inlined, as in broadcast's lean path.
-        t = tx_end + self._draw()
-        if self._fifo:
-            last = self._last_tx[sender]
-            if t < last:
-                t = last
-        delay = t - now
-        if now + delay < t or delay < 0.0:
-            delay, t = self._at(now, t)
-        if self._fifo:
-            self._last_tx[sender] = now + delay
-        payload = (mid, message, sender, recv, None, False, now, tx_end)
-        pool = self._pool
-        if pool:
-            event = pool.pop()
-            event.callbacks = self._callbacks
-            event.payload = payload
-        else:
-            event = _Arrival(self.env, self._callbacks, payload)
-        heappush(self._queue, (now + delay, NORMAL, next(self._eid), event))
+        self._schedule_transmission(now, mid, message, sender, recv, None, tx_end)
         return mid
 
     def _broadcast_checked(
