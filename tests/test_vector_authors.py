@@ -31,7 +31,7 @@ from syncsbc.protocols.vector import AUTHORS_VECTOR_STACKS, StackBank, bank_byte
 from syncsbc.protocols.vector.authors import (ForgettingRowsTable, LiveRowsTable, VectorAuthorsAveraging,
                                              VectorAuthorsEntropy, VectorAuthorsVariance, certainty, squared_distances)
 from syncsbc.testing.graphs import ScriptedGraph, StaticGraph
-from test_vector_stacks import M, exact, run_trace
+from test_vector_stacks import M, draw_swarm, exact, run_trace, trace_spec
 
 STACKS = ("esb", "esi", "sample_hold", "pure_sh", "averaging", "entropy", "variance")
 SAMPLE_HOLD = ("esb", "esi", "sample_hold", "pure_sh")
@@ -39,18 +39,7 @@ SAMPLE_HOLD = ("esb", "esi", "sample_hold", "pure_sh")
 
 @st.composite
 def specs(draw):
-    n = draw(st.integers(2, 5))
-    pairs = [(a, b) for a in range(n) for b in range(a + 1, n)]
-    edges = st.lists(st.sampled_from(pairs), max_size=len(pairs), unique=True)
-    spans = [(0.0, StaticGraph(n, tuple(draw(edges))))]
-    if draw(st.booleans()):  # the graph changes: some neighbours fall silent and expire
-        spans.append((draw(st.floats(3.0, 9.0)), StaticGraph(n, tuple(draw(edges)))))
-    crashes = []
-    for robot in draw(st.lists(st.integers(0, n - 1), max_size=2, unique=True)):
-        down = draw(st.floats(2.0, 8.0))
-        crashes.append(CrashEvent(down, robot, True, False))
-        crashes.append(CrashEvent(down + draw(st.floats(0.1, 4.0)), robot, False, draw(st.booleans())))
-    crashes.sort(key=lambda ev: ev.time_s)
+    n, spans, crashes = draw_swarm(draw)
     stack = draw(st.sampled_from(STACKS))
     components: dict = {
         "consensus": {"step_s": draw(st.sampled_from([0.5, 0.3])),
@@ -77,23 +66,7 @@ def specs(draw):
         components["ibs"] = {"version": draw(st.sampled_from(["c95134a", "5c8d1c2"])),
                              "token_ids": draw(st.sampled_from([0, 0, 2])),
                              "quiet_s": draw(st.sampled_from([2.0, 0.5]))}
-    return {
-        "stack": stack,
-        "components": components,
-        "n": n,
-        "graph": ScriptedGraph(tuple(spans)),
-        "crashes": crashes,
-        "loss": draw(st.sampled_from([0.0, 0.2, 0.5])),
-        "jitter_s": draw(st.sampled_from([0.0, 0.05, 0.4])),
-        "duplicate": draw(st.sampled_from([0.0, 0.2])),
-        "seed": draw(st.integers(0, 2**16)),
-        "switch_s": draw(st.floats(4.0, 10.0)),
-        "period_s": draw(st.sampled_from([0.5, 1.4, 0.37])),
-        "start_s": draw(st.lists(st.floats(0.0, 4.0), min_size=n, max_size=n)),
-        "offset_s": draw(st.lists(st.floats(-1.0, 1.0), min_size=n, max_size=n)),
-        "drift_ppm": draw(st.lists(st.sampled_from([0.0, 50.0, -200.0]), min_size=n, max_size=n)),
-        "until_s": 12.0,
-    }
+    return trace_spec(draw, stack, components, n, spans, crashes)
 
 
 def compare(config: dict, spec: dict) -> int:

@@ -92,14 +92,14 @@ def run_trace(factory, spec: dict) -> list:
     return log
 
 
-@st.composite
-def specs(draw):
+def draw_swarm(draw) -> tuple[int, list, list]:
+    """A random trace's robots (2-5), graph spans (one graph, or a second one from 3-9 s on, so that some
+    neighbours fall silent and expire) and crashes (up to two robots down and back, with or without state)."""
     n = draw(st.integers(2, 5))
     pairs = [(a, b) for a in range(n) for b in range(a + 1, n)]
     edges = st.lists(st.sampled_from(pairs), max_size=len(pairs), unique=True)
-    first = StaticGraph(n, tuple(draw(edges)))
-    spans = [(0.0, first)]
-    if draw(st.booleans()):  # the graph changes: some neighbours fall silent and expire
+    spans = [(0.0, StaticGraph(n, tuple(draw(edges))))]
+    if draw(st.booleans()):
         spans.append((draw(st.floats(3.0, 9.0)), StaticGraph(n, tuple(draw(edges)))))
     crashes = []
     for robot in draw(st.lists(st.integers(0, n - 1), max_size=2, unique=True)):
@@ -107,22 +107,12 @@ def specs(draw):
         crashes.append(CrashEvent(down, robot, True, False))
         crashes.append(CrashEvent(down + draw(st.floats(0.1, 4.0)), robot, False, draw(st.booleans())))
     crashes.sort(key=lambda ev: ev.time_s)
-    stack = draw(st.sampled_from(STACKS))
-    components = {
-        "consensus": {"step_s": draw(st.sampled_from([0.5, 0.3])),
-                      "neighbour_ttl_s": draw(st.sampled_from([3.0, 1.0, 0.7]))},
-        "smoothing": {"init": draw(st.sampled_from(["zero", "first"])),
-                      "ramp_steps": draw(st.sampled_from([150, 5, 0]))},
-        "belief": {"hyst": draw(st.integers(1, 5))},
-    }
-    if stack in SAMPLE_HOLD:
-        components["trigger"] = {"sigma": draw(st.sampled_from([0.02211, 0.0, 0.5])),
-                                 "min_interval_s": draw(st.sampled_from([0.0, 0.0, 1.2]))}
-        components["belief"]["tau"] = draw(st.sampled_from([0.616, 0.45]))
-    elif stack == "variance":
-        components["belief"].update(on=draw(st.sampled_from([0.5, 0.35])), max_d=draw(st.sampled_from([0.2, 0.02, 1.0])))
-    else:  # averaging, entropy: thresholds the runs cross both ways
-        components["belief"].update(on=draw(st.sampled_from([0.5, 0.6, 0.4])), off=draw(st.sampled_from([0.3, 0.2])))
+    return n, spans, crashes
+
+
+def trace_spec(draw, stack: str, components: dict, n: int, spans: list, crashes: list) -> dict:
+    """The spec ``run_trace`` replays: the stack and its components on the swarm, with random loss,
+    reordering delays, duplicates, predictions, late boots, clock offsets and drift."""
     return {
         "stack": stack,
         "components": components,
@@ -140,6 +130,28 @@ def specs(draw):
         "drift_ppm": draw(st.lists(st.sampled_from([0.0, 50.0, -200.0]), min_size=n, max_size=n)),
         "until_s": 12.0,
     }
+
+
+@st.composite
+def specs(draw):
+    n, spans, crashes = draw_swarm(draw)
+    stack = draw(st.sampled_from(STACKS))
+    components = {
+        "consensus": {"step_s": draw(st.sampled_from([0.5, 0.3])),
+                      "neighbour_ttl_s": draw(st.sampled_from([3.0, 1.0, 0.7]))},
+        "smoothing": {"init": draw(st.sampled_from(["zero", "first"])),
+                      "ramp_steps": draw(st.sampled_from([150, 5, 0]))},
+        "belief": {"hyst": draw(st.integers(1, 5))},
+    }
+    if stack in SAMPLE_HOLD:
+        components["trigger"] = {"sigma": draw(st.sampled_from([0.02211, 0.0, 0.5])),
+                                 "min_interval_s": draw(st.sampled_from([0.0, 0.0, 1.2]))}
+        components["belief"]["tau"] = draw(st.sampled_from([0.616, 0.45]))
+    elif stack == "variance":
+        components["belief"].update(on=draw(st.sampled_from([0.5, 0.35])), max_d=draw(st.sampled_from([0.2, 0.02, 1.0])))
+    else:  # averaging, entropy: thresholds the runs cross both ways
+        components["belief"].update(on=draw(st.sampled_from([0.5, 0.6, 0.4])), off=draw(st.sampled_from([0.3, 0.2])))
+    return trace_spec(draw, stack, components, n, spans, crashes)
 
 
 @settings(max_examples=40, deadline=None)
