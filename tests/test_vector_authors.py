@@ -21,7 +21,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from syncsbc.net.faults import CrashEvent
 from syncsbc.pipeline.build import MAX_BANK_BYTES, stack_factory
 from syncsbc.protocols import MessageReceived, PredictionReady, Started, make_stack
 from syncsbc.protocols.authors import AUTHORS_STACKS
@@ -30,8 +29,7 @@ from syncsbc.protocols.trigger import StateMessage
 from syncsbc.protocols.vector import AUTHORS_VECTOR_STACKS, StackBank, bank_bytes, vector_factory
 from syncsbc.protocols.vector.authors import (ForgettingRowsTable, LiveRowsTable, VectorAuthorsAveraging,
                                              VectorAuthorsEntropy, VectorAuthorsVariance, certainty, squared_distances)
-from syncsbc.testing.graphs import ScriptedGraph, StaticGraph
-from test_vector_stacks import M, draw_swarm, exact, run_trace, trace_spec
+from test_vector_stacks import M, busy_swarm, draw_swarm, exact, run_trace, trace_spec
 
 STACKS = ("esb", "esi", "sample_hold", "pure_sh", "averaging", "entropy", "variance")
 SAMPLE_HOLD = ("esb", "esi", "sample_hold", "pure_sh")
@@ -88,16 +86,7 @@ def test_random_traces_are_identical(spec):
 def test_a_busy_swarm_is_identical(stack):
     """A denser, longer run per stack (8 robots: up to 7 neighbours, 8 rows in a mean), every kind of
     fault at once, the sawtooth EWMA restarting (ramp of 5 predictions) (a fixed trace)."""
-    n = 8
-    spec = {
-        "n": n, "graph": ScriptedGraph(((0.0, StaticGraph(n, tuple((a, b) for a in range(n) for b in range(a + 1, n)))),
-                                        (11.0, StaticGraph(n, tuple((i, i + 1) for i in range(n - 1)))))),
-        "crashes": [CrashEvent(5.0, 2, True, False), CrashEvent(7.0, 2, False, False),
-                    CrashEvent(9.0, 5, True, False), CrashEvent(9.4, 5, False, True)],
-        "loss": 0.2, "jitter_s": 0.1, "duplicate": 0.1, "seed": 3, "switch_s": 10.0, "period_s": 0.5,
-        "start_s": [0.07 * i for i in range(n)], "offset_s": [0.1 * i for i in range(n)],
-        "drift_ppm": [30.0 * i for i in range(n)], "until_s": 16.0,
-    }
+    spec = busy_swarm(8)
     assert compare({"stack": stack, "rules": "authors", "smoothing": {"ramp_steps": 5}}, spec) > 800
 
 

@@ -165,11 +165,11 @@ def test_random_traces_are_identical(spec):
         assert a == b, f"event {i} of {len(per_robot)} differs"
 
 
-@pytest.mark.parametrize("stack", ["esb", "esi", "averaging", "entropy", "variance"])
-def test_a_busy_swarm_is_identical(stack):
-    """A denser, longer run per stack, with every kind of fault at once (a fixed trace)."""
-    n = 8
-    spec = {
+def busy_swarm(n: int = 8) -> dict:
+    """A fixed dense trace: n robots all in range of each other until 11 s, then a chain; two crashes (one
+    restart keeping state), 20% loss, reordering delays, 10% duplicates, staggered boots, offset and
+    drifting clocks, 16 s."""
+    return {
         "n": n, "graph": ScriptedGraph(((0.0, StaticGraph(n, tuple((a, b) for a in range(n) for b in range(a + 1, n)))),
                                         (11.0, StaticGraph(n, tuple((i, i + 1) for i in range(n - 1)))))),
         "crashes": [CrashEvent(5.0, 2, True, False), CrashEvent(7.0, 2, False, False),
@@ -178,6 +178,13 @@ def test_a_busy_swarm_is_identical(stack):
         "start_s": [0.07 * i for i in range(n)], "offset_s": [0.1 * i for i in range(n)],
         "drift_ppm": [30.0 * i for i in range(n)], "until_s": 16.0,
     }
+
+
+@pytest.mark.parametrize("stack", ["esb", "esi", "averaging", "entropy", "variance"])
+def test_a_busy_swarm_is_identical(stack):
+    """A denser, longer run per stack, with every kind of fault at once (a fixed trace)."""
+    n = 8
+    spec = busy_swarm(n)
     config = {"stack": stack}
     per_robot = run_trace(lambda robot: make_stack(config, robot, M), spec)
     assert per_robot == run_trace(vector_factory(config, n, M), spec)
