@@ -29,7 +29,7 @@ from syncsbc.protocols.trigger import StateMessage
 from syncsbc.protocols.vector import AUTHORS_VECTOR_STACKS, StackBank, bank_bytes, vector_factory
 from syncsbc.protocols.vector.authors import (ForgettingRowsTable, LiveRowsTable, VectorAuthorsAveraging,
                                              VectorAuthorsEntropy, VectorAuthorsVariance, certainty, squared_distances)
-from test_vector_stacks import M, busy_swarm, draw_swarm, exact, run_trace, trace_spec
+from test_vector_stacks import M, busy_swarm, draw_swarm, exact, rule_steps, run_trace, trace_spec
 
 STACKS = ("esb", "esi", "sample_hold", "pure_sh", "averaging", "entropy", "variance")
 SAMPLE_HOLD = ("esb", "esi", "sample_hold", "pure_sh")
@@ -93,16 +93,8 @@ def test_a_busy_swarm_is_identical(stack):
 # --------------------------------------------------------------------------- the reductions alone
 
 
-@st.composite
-def rule_steps(draw):
-    """(M, steps): each step an own P and K heard vectors (K up to 20: numpy's pairwise blocks of 8)."""
-    m = draw(st.sampled_from([3, 3, 2, 5]))
-    probabilities = st.lists(st.floats(0.0, 1.0), min_size=m, max_size=m)
-    return m, draw(st.lists(st.tuples(probabilities, st.lists(probabilities, max_size=20)), min_size=1, max_size=6))
-
-
 @settings(max_examples=200)
-@given(rule_steps(), st.sampled_from([0.2, 0.0]))
+@given(rule_steps(max_heard=20, max_steps=6), st.sampled_from([0.2, 0.0]))  # past numpy's pairwise blocks of 8
 def test_the_twins_arithmetic_equals_the_rules_functions(case, bonus):
     """The one-hop mean, the mean squared difference, the fused P, each certainty and each ||I - I_j||^2
     the twins compute from a (K, M) copy equal the per-robot functions on lists of arrays, bit for bit."""

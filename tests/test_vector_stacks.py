@@ -267,11 +267,13 @@ def test_sum_of_squares_is_the_per_robot_dot(m):
 # --------------------------------------------------------------------------- the periodic rules alone
 
 @st.composite
-def rule_steps(draw):
-    """(M, steps): M classes (3, the unrolled case, or another), each step an own P and K heard vectors."""
+def rule_steps(draw, max_heard: int = 8, max_steps: int = 12):
+    """(M, steps): M classes (3, the unrolled case, or another), each step an own P and up to
+    ``max_heard`` heard vectors."""
     m = draw(st.sampled_from([3, 3, 2, 5]))
     probabilities = st.lists(st.floats(0.0, 1.0), min_size=m, max_size=m)
-    return m, draw(st.lists(st.tuples(probabilities, st.lists(probabilities, max_size=8)), min_size=1, max_size=12))
+    heard = st.lists(probabilities, max_size=max_heard)
+    return m, draw(st.lists(st.tuples(probabilities, heard), min_size=1, max_size=max_steps))
 
 
 @settings(max_examples=300)
