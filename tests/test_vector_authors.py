@@ -11,10 +11,7 @@ directory with ``rules: authors`` both ways.
 
 from __future__ import annotations
 
-import json
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -29,7 +26,8 @@ from syncsbc.protocols.trigger import StateMessage
 from syncsbc.protocols.vector import AUTHORS_VECTOR_STACKS, StackBank, bank_bytes, vector_factory
 from syncsbc.protocols.vector.authors import (ForgettingRowsTable, LiveRowsTable, VectorAuthorsAveraging,
                                              VectorAuthorsEntropy, VectorAuthorsVariance, certainty, squared_distances)
-from test_vector_stacks import M, busy_swarm, draw_swarm, exact, rule_steps, run_trace, trace_spec
+from test_vector_stacks import (M, assert_same_run_both_ways, busy_swarm, draw_swarm, exact, rule_steps, run_trace,
+                                trace_spec)
 
 STACKS = ("esb", "esi", "sample_hold", "pure_sh", "averaging", "entropy", "variance")
 SAMPLE_HOLD = ("esb", "esi", "sample_hold", "pure_sh")
@@ -165,14 +163,4 @@ def test_a_restart_empties_the_robots_rows_only():
 def test_a_run_directory_is_the_same_with_either(stack, monkeypatch, tmp_path):
     """A scenario under ``rules: authors`` writes the same files (beliefs, messages, metrics, summary)
     with the bank as with the per-robot classes."""
-    sys.path.insert(0, str(Path(__file__).parent / "fixtures"))
-    import rundir_identity
-
-    case = ("scenarios/examples/esb-oracle-aggregation.yaml",
-            ["duration_s=30", "protocol.rules=authors", f"protocol.stack={stack}"])
-    runs = {}
-    for mode in ("per-robot", "auto"):
-        monkeypatch.setenv("SYNCSBC_STACKS", mode)
-        runs[mode] = rundir_identity.fingerprint_run(*case, tmp_path / mode)
-    assert runs["per-robot"] == runs["auto"] and "messages.csv" in runs["auto"]
-    assert json.loads((tmp_path / "auto" / "summary.json").read_text())["messages"]["delivered"] > 1000
+    assert_same_run_both_ways(["protocol.rules=authors", f"protocol.stack={stack}"], monkeypatch, tmp_path)

@@ -330,10 +330,16 @@ def test_the_simulator_uses_the_bank_for_builtin_stacks_only(monkeypatch):
 def test_a_run_directory_is_the_same_with_either(stack, monkeypatch, tmp_path):
     """The run-directory fixtures run no periodic stack; here a scenario running one writes the same files
     (beliefs, messages, metrics, summary) with the bank as with the per-robot classes."""
+    assert_same_run_both_ways([f"protocol.stack={stack}"], monkeypatch, tmp_path)
+
+
+def assert_same_run_both_ways(overrides: list[str], monkeypatch, tmp_path) -> None:
+    """The ESB oracle example (30 s, with ``overrides``) run with the per-robot classes and with the bank
+    writes the same files, and its robots talked (over 1000 deliveries)."""
     sys.path.insert(0, str(Path(__file__).parent / "fixtures"))
     import rundir_identity
 
-    case = ("scenarios/examples/esb-oracle-aggregation.yaml", ["duration_s=30", f"protocol.stack={stack}"])
+    case = ("scenarios/examples/esb-oracle-aggregation.yaml", ["duration_s=30", *overrides])
     runs = {}
     for mode in ("per-robot", "auto"):
         monkeypatch.setenv("SYNCSBC_STACKS", mode)
