@@ -81,3 +81,33 @@ def test_compiled_receivers_equal_the_python_test_and_brute_force(n, r, steps, s
             assert list(recv) == brute(pos, s, radii[s])
         a, b = rng.integers(0, n, 2).tolist()
         assert compiled.d2(a, b) == python.d2(a, b)
+
+
+@given(
+    st.integers(0, 60),
+    st.floats(0.05, 1.5),
+    st.integers(0, 10**6),
+    st.sampled_from(["uniform", "clustered", "line"]),
+)
+def test_compiled_lists_equal_the_kd_tree_pairs(n, radius, seed, layout):
+    """The compiled cell-list rebuild finds exactly the pairs the KD-tree query keeps, each robot's list
+    ascending, on spread, clustered and collinear swarms (a grid of one cell, or of many)."""
+    from syncsbc.net import neighbours_compiled
+
+    rng = np.random.default_rng(seed)
+    if layout == "uniform":
+        pos = rng.uniform(-1, 6, (n, 2))
+    elif layout == "clustered":
+        pos = rng.normal(2.0, 0.05, (n, 2))
+    else:
+        pos = np.column_stack([rng.uniform(0, 30, n), np.zeros(n)])
+    lists = neighbours_compiled.lists_within(pos, radius)
+    pairs, _ = radius_pairs(pos, radius)
+    want = [[] for _ in range(n)]
+    for i, j in pairs.tolist():
+        want[i].append(j)
+        want[j].append(i)
+    offsets = lists[: n + 1]
+    got = [lists[n + 1 + offsets[i] : n + 1 + offsets[i + 1]].tolist() for i in range(n)]
+    assert got == [sorted(w) for w in want]
+    assert neighbours_compiled.output_offset(lists, n) == n + 1 + offsets[n] and len(lists) == n + 1 + offsets[n] + n

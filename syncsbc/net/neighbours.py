@@ -93,10 +93,15 @@ class Neighbourhoods:
             self._rebase(pos)
 
     def _rebase(self, pos: np.ndarray) -> None:
-        """Candidate lists of every robot from one KD-tree query at ``pos``."""
+        """Candidate lists of every robot at ``pos``: one compiled cell-list pass (distances=False) or
+        one KD-tree query."""
         self._ref = np.array(pos, dtype=float, copy=True)
         self._buf = np.empty_like(self._ref)
         n = len(pos)
+        if not self._distances:
+            self._lists = self._compiled.lists_within(self._ref, self._outer_m)
+            self._out_at = self._compiled.output_offset(self._lists, n)
+            return
         pairs, _ = radius_pairs(self._ref, self._outer_m)
         src = np.concatenate([pairs[:, 0], pairs[:, 1]])
         dst = np.concatenate([pairs[:, 1], pairs[:, 0]])
@@ -104,10 +109,6 @@ class Neighbourhoods:
         src, dst = src[order], dst[order]
         # One list of every candidate, cut per sender in Python (np.split and a tolist per robot cost
         # several times more at 1000 robots).
-        if not self._distances:
-            self._lists = self._compiled.candidate_lists(np.searchsorted(src, np.arange(n + 1)), dst)
-            self._out_at = self._compiled.output_offset(self._lists, n)
-            return
         bounds = [0, *np.searchsorted(src, np.arange(1, n)).tolist(), len(dst)]
         flat = dst.tolist()
         self._cand = [flat[a:b] for a, b in zip(bounds, bounds[1:])]

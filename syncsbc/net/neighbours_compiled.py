@@ -27,7 +27,7 @@ def moved_beyond(pos, ref, limit_m):
 @njit(cache=True, nogil=True)
 def receivers(pos, lists, sender, reach2_m2):
     """The candidates of ``sender`` within ``sqrt(reach2_m2)`` of it at ``pos`` (N, 2), in list order,
-    written to ``lists``' tail (see :func:`candidate_lists`); returns how many.
+    written to ``lists``' tail (see :func:`lists_within`); returns how many.
 
     One int64 array carries the lists and the output (numba's call costs grow with the argument count,
     and this call is made at every broadcast of a moving swarm).
@@ -47,13 +47,78 @@ def receivers(pos, lists, sender, reach2_m2):
     return k
 
 
-def candidate_lists(indptr, indices):
-    """The int64 array :func:`receivers` reads: CSR offsets (N + 1), then the candidates, then room for N
-    receivers; the receivers of a call start at ``output_offset``."""
-    n = len(indptr) - 1
-    lists = np.zeros(n + 1 + len(indices) + n, dtype=np.int64)
-    lists[: n + 1] = indptr
-    lists[n + 1 : n + 1 + len(indices)] = indices
+@njit(cache=True, nogil=True)
+def lists_within(pos, radius_m):
+    """The candidate lists of every robot: the others within ``radius_m`` of it at ``pos`` (N, 2), in
+    ascending order, as one int64 array: CSR offsets (N + 1), the lists, then room for N receivers
+    (:func:`receivers` writes them at :func:`output_offset`). Found in a grid of cells at least
+    ``radius_m`` wide, so each robot looks at the 3 x 3 cells around its own.
+
+    A pair is in when ``dx*dx + dy*dy <= radius_m**2`` (``graph.radius_pairs``'s test).
+    """
+    n = pos.shape[0]
+    r2 = radius_m * radius_m
+    if n == 0:
+        return np.zeros(1, dtype=np.int64)
+    xmin = xmax = pos[0, 0]
+    ymin = ymax = pos[0, 1]
+    for i in range(n):
+        x = pos[i, 0]
+        y = pos[i, 1]
+        xmin = min(xmin, x)
+        xmax = max(xmax, x)
+        ymin = min(ymin, y)
+        ymax = max(ymax, y)
+    cell = radius_m if radius_m > 0 else 1.0
+    # No more than about 4 cells a robot: a wider cell still holds everything within radius_m.
+    while ((xmax - xmin) / cell + 1) * ((ymax - ymin) / cell + 1) > 4 * n + 16:
+        cell *= 2.0
+    nx = int((xmax - xmin) / cell) + 1
+    ny = int((ymax - ymin) / cell) + 1
+    cx = np.empty(n, dtype=np.int64)
+    cy = np.empty(n, dtype=np.int64)
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    for i in range(n):
+        cx[i] = min(int((pos[i, 0] - xmin) / cell), nx - 1)
+        cy[i] = min(int((pos[i, 1] - ymin) / cell), ny - 1)
+        start[cy[i] * nx + cx[i] + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        k = cy[i] * nx + cx[i]
+        order[fill[k]] = i
+        fill[k] += 1
+    count = np.zeros(n + 1, dtype=np.int64)
+    for sweep in range(2):  # count, then fill
+        if sweep == 1:
+            for i in range(n):
+                count[i + 1] += count[i]
+            lists = np.zeros(n + 1 + count[n] + n, dtype=np.int64)
+            lists[: n + 1] = count
+        for i in range(n):
+            x = pos[i, 0]
+            y = pos[i, 1]
+            at = n + 1 + count[i] if sweep == 1 else 0
+            m = 0
+            for gy in range(max(cy[i] - 1, 0), min(cy[i] + 2, ny)):
+                for gx in range(max(cx[i] - 1, 0), min(cx[i] + 2, nx)):
+                    c = gy * nx + gx
+                    for q in range(start[c], start[c + 1]):
+                        j = order[q]
+                        if j == i:
+                            continue
+                        dx = pos[j, 0] - x
+                        dy = pos[j, 1] - y
+                        if dx * dx + dy * dy <= r2:
+                            if sweep == 1:
+                                lists[at + m] = j
+                            m += 1
+            if sweep == 0:
+                count[i + 1] = m
+            else:
+                lists[at : at + m] = np.sort(lists[at : at + m])
     return lists
 
 
