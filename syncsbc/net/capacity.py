@@ -36,16 +36,11 @@ class TxQueues:
 
     def enqueue(self, robot: int, now: float, nbytes: int) -> tuple[float, float] | None:
         """Queue a message sent at ``now``: its on-air interval (start_s, end_s), or None when the queue is full."""
-        q = self._q[robot]
-        if q:  # waiting() inlined: drop what has left the radio, count what waits behind the one on air
-            while q and q[0][1] <= now:
-                q.popleft()
-            if self.queue_limit is not None and len(q) - (1 if q and q[0][0] <= now else 0) >= self.queue_limit:
-                return None
-        elif self.queue_limit is not None and self.queue_limit <= 0:
+        if self.queue_limit is not None and self.waiting(robot, now) >= self.queue_limit:
             return None
+        q = self._q[robot]
         start = max(now, q[-1][1]) if q else now
-        window = (start, start + nbytes * 8.0 / self.bitrate_bps)  # airtime_s inlined
+        window = (start, start + self.airtime_s(nbytes))
         q.append(window)
         return window
 

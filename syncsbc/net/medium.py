@@ -296,21 +296,14 @@ class Medium:
                 self._jk(kb | QUEUE_FULL << 1)
                 self._jr(recv)
                 return mid
-        p = self._bernoulli_p
-        if p is not None:
-            us = self._loss_take(len(recv))
-            lost = [j for j, u in zip(recv, us) if u < p]
-            if lost:
-                recv = tuple([j for j, u in zip(recv, us) if u >= p])
-        else:
-            recv, lost = self.loss.split(sender, list(recv), [q**0.5 for q in d2] if self.loss.needs_distance else None)
-            recv = tuple(recv)
+        kept, lost = self.loss.split(sender, recv, [q**0.5 for q in d2] if self.loss.needs_distance else None)
         if lost:
             self._jt(now)
             self._jk(kb | _LOSS_BITS)
             self._jr(tuple(lost))
-            if not recv:
+            if not kept:
                 return mid
+            recv = tuple(kept)
         tx_start, tx_end = window if window is not None else (now, now)
         if self.collisions is not None:
             self.collisions.add(mid, recv, tx_start, tx_end, now)

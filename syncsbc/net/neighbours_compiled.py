@@ -1,8 +1,9 @@
-"""Compiled (numba) range tests of the neighbourhood cache (``syncsbc.net.neighbours``), one call each.
+"""Compiled (numba) parts of the neighbourhood cache (``syncsbc.net.neighbours``), one call each: the
+skin check, the range test on a sender's candidates and the rebuild of every candidate list.
 
-Both loops do the arithmetic of the Python versions they replace in float64, operation for operation
+The range tests are the float64 arithmetic of the Python versions, operation for operation
 (``dx*dx + dy*dy <= reach2``; no fused multiply-add), so the verdicts are the same bit for bit
-(tests/test_net_neighbours.py checks them against the Python loop and brute force).
+(tests/test_net_neighbours.py checks them against the Python loop, the KD-tree pairs and brute force).
 
 Units: metres, square metres.
 """
@@ -11,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from ..core.cells import sort_into_cells
 
 
 @njit(cache=True, nogil=True)
@@ -75,21 +78,7 @@ def lists_within(pos, radius_m):
         cell *= 2.0
     nx = int((xmax - xmin) / cell) + 1
     ny = int((ymax - ymin) / cell) + 1
-    cx = np.empty(n, dtype=np.int64)
-    cy = np.empty(n, dtype=np.int64)
-    start = np.zeros(nx * ny + 1, dtype=np.int64)
-    for i in range(n):
-        cx[i] = min(int((pos[i, 0] - xmin) / cell), nx - 1)
-        cy[i] = min(int((pos[i, 1] - ymin) / cell), ny - 1)
-        start[cy[i] * nx + cx[i] + 1] += 1
-    for c in range(nx * ny):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    order = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        k = cy[i] * nx + cx[i]
-        order[fill[k]] = i
-        fill[k] += 1
+    start, order, key = sort_into_cells(pos[:, 0] - xmin, pos[:, 1] - ymin, cell, nx, ny)
     count = np.zeros(n + 1, dtype=np.int64)
     for sweep in range(2):  # count, then fill
         if sweep == 1:
@@ -102,8 +91,9 @@ def lists_within(pos, radius_m):
             y = pos[i, 1]
             at = n + 1 + count[i] if sweep == 1 else 0
             m = 0
-            for gy in range(max(cy[i] - 1, 0), min(cy[i] + 2, ny)):
-                for gx in range(max(cx[i] - 1, 0), min(cx[i] + 2, nx)):
+            cx, cy = key[i] % nx, key[i] // nx
+            for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
                     c = gy * nx + gx
                     for q in range(start[c], start[c + 1]):
                         j = order[q]

@@ -23,6 +23,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..core.cells import sort_into_cells
+
 #: Swarms larger than this look candidates up in a grid of cells; smaller ones test every robot.
 GRID_MIN_ROBOTS = 48
 #: Slack, metres, added to every pruning test so that rounding can only keep a robot, never drop one.
@@ -69,27 +71,6 @@ def _entry(dx, dy, u, j, nrays, r2):
     return best
 
 
-@njit(cache=True, nogil=True)
-def _grid(px, py, cell, nx, ny):
-    """Robots sorted by grid cell: (start (nx*ny + 1,), order (n,)); robots outside the arena go to edge cells."""
-    n = px.size
-    key = np.empty(n, dtype=np.intp)
-    start = np.zeros(nx * ny + 1, dtype=np.intp)
-    for i in range(n):
-        cx = min(max(int(math.floor(px[i] / cell)), 0), nx - 1)
-        cy = min(max(int(math.floor(py[i] / cell)), 0), ny - 1)
-        key[i] = cy * nx + cx
-        start[key[i] + 1] += 1
-    for c in range(nx * ny):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    order = np.empty(n, dtype=np.intp)
-    for i in range(n):  # in index order within each cell
-        order[fill[key[i]]] = i
-        fill[key[i]] += 1
-    return start, order
-
-
 @njit(cache=True, nogil=True, inline="always")
 def _consider(i, own, px, py, ox, oy, hx, hy, u, j, nrays, r, r2, reach, tan_half, lat0, near, who):
     """Test robot i against sensor j's rays; return the updated (near, who)."""
@@ -129,7 +110,7 @@ def true_distances(idx, pos, head, u, nrays, radius, width, height, range_m, tan
     if use_grid:
         nx = max(1, int(math.ceil(width / cell)))
         ny = max(1, int(math.ceil(height / cell)))
-        start, order = _grid(px, py, cell, nx, ny)
+        start, order, _ = sort_into_cells(px, py, cell, nx, ny)
     for j in range(idx.size):
         own = idx[j]
         sx, sy = hx[own], hy[own]
