@@ -126,7 +126,8 @@ class BankPeriodic:
         self.rule = self._bank_rule(params.belief)
 
     def _bank_rule(self, r):
-        raise NotImplementedError
+        """The bank-backed belief rule for belief parameters ``r``, on ``self._row`` (each subclass's own)."""
+        raise NotImplementedError(f"{type(self).__name__} must define _bank_rule")
 
     def _fuse(self, P: np.ndarray, heard: np.ndarray) -> tuple[bool, ...]:
         return self.rule.update(P, heard)
